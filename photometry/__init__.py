@@ -1,0 +1,41 @@
+"""Photometric files (IES LM-63, EULUMDAT), the photometric model and its reconstruction.
+
+``photometry.load(path)`` reads either format into one immutable ``Photometry``.
+This package uses numpy and Dr.Jit and never imports Mitsuba.
+"""
+
+import os
+
+from . import llvm as _llvm
+
+_llvm.configure()
+
+from .errors import PhotometryError, PhotometryWarning  # noqa: E402
+from .ies import read_ies  # noqa: E402
+from .ldt import read_ldt  # noqa: E402
+from .model import LuminousOpening, Photometry  # noqa: E402
+
+__all__ = ["load", "Photometry", "PhotometryError", "PhotometryWarning", "LuminousOpening"]
+__version__ = "0.1.0"
+
+
+def _looks_like_ldt(path, raw):
+    ext = os.path.splitext(str(path))[1].lower()
+    if ext == ".ldt":
+        return True
+    if ext == ".ies":
+        return False
+    head = raw[:200].upper()
+    return not (head.startswith(b"IES") or b"TILT=" in raw[:20000].upper())
+
+
+def load(path, tilt_deg=0.0):
+    """Read an IES (.ies) or EULUMDAT (.ldt) file; the format is chosen by extension,
+    else by content. ``tilt_deg`` is the lamp tilt used with an IES TILT table."""
+    try:
+        raw = open(path, "rb").read()
+    except OSError as e:
+        raise PhotometryError(f"cannot read file: {e.strerror}", path) from None
+    if _looks_like_ldt(path, raw):
+        return read_ldt(path, raw, tilt_deg)
+    return read_ies(path, raw, tilt_deg)

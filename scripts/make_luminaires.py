@@ -1,0 +1,60 @@
+"""Write the bundled example luminaires (scenes/luminaires/*.ies) from analytic distributions.
+
+    python scripts/make_luminaires.py
+
+Each is a real LM-63-2002 file, so the scenes exercise the same reader as a
+manufacturer's file. The distributions are ours, so they can be redistributed.
+"""
+
+import os
+
+import numpy as np
+
+from photometry.ies import format_ies
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+OUT = os.path.join(HERE, "..", "scenes", "luminaires")
+
+
+def spot():
+    """Narrow spot: rotational, I = 2000 cd · cos^40 γ (about 21° beam), 1° steps to 90°."""
+    gamma = np.arange(0.0, 90.5, 1.0)
+    cd = 2000.0 * np.cos(np.radians(gamma)) ** 40
+    return gamma, np.array([0.0]), cd[None, :], {"LUMINAIRE": "Analytic narrow spot, cos^40"}
+
+
+def batwing():
+    """Batwing: bilateral 0-180, peaks near γ = 45° across the C90-C270 plane (like an office louvre)."""
+    gamma = np.arange(0.0, 90.5, 2.5)
+    c = np.arange(0.0, 180.5, 15.0)
+    g, cc = np.radians(gamma)[None, :], np.radians(c)[:, None]
+    lobe = np.exp(-((g - np.radians(42.0)) / np.radians(17.0)) ** 2)
+    cd = 300.0 * np.cos(g) + 900.0 * lobe * (0.35 + 0.65 * np.sin(cc) ** 2)
+    cd = np.where(g <= np.radians(89.9), cd, 0.0)
+    return gamma, c, cd, {"LUMINAIRE": "Analytic batwing, bilateral 0-180"}
+
+
+def wallwasher():
+    """Asymmetric wall-washer: full 0-360 data, thrown towards C = 0° at γ ≈ 60°."""
+    gamma = np.arange(0.0, 180.5, 5.0)
+    c = np.arange(0.0, 360.5, 10.0)
+    g, cc = np.radians(gamma)[None, :], np.radians(c)[:, None]
+    toward = np.maximum(np.cos(cc), 0.0) ** 3
+    cd = 150.0 * np.maximum(np.cos(g), 0.0) + 1500.0 * toward * np.exp(-((g - np.radians(60.0)) / np.radians(14.0)) ** 2)
+    cd = np.where(g <= np.radians(95.0), cd, 0.0)
+    return gamma, c, cd, {"LUMINAIRE": "Analytic asymmetric wall-washer, full 0-360"}
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    for name, make in (("spot", spot), ("batwing", batwing), ("wallwasher", wallwasher)):
+        gamma, c, cd, keywords = make()
+        keywords["LUMCAT"] = name
+        text = format_ies(gamma, c, cd, keywords=keywords)
+        with open(os.path.join(OUT, f"{name}.ies"), "w", newline="\n") as f:
+            f.write(text)
+        print(f"wrote scenes/luminaires/{name}.ies")
+
+
+if __name__ == "__main__":
+    main()

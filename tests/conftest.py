@@ -1,0 +1,41 @@
+import os
+import re
+
+import pytest
+
+REAL = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "shared", "photometry", "real"))
+SCENES = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "scenes"))
+
+
+def real_files():
+    if not os.path.isdir(REAL):
+        return []
+    return sorted(f for f in os.listdir(REAL) if f.lower().endswith((".ies", ".ldt")))
+
+
+def real_path(name):
+    path = os.path.join(REAL, name)
+    if not os.path.exists(path):
+        pytest.skip(f"real photometric corpus not found at {REAL}")
+    return path
+
+
+needs_real = pytest.mark.skipif(not os.path.isdir(REAL), reason=f"real photometric corpus not found at {REAL}")
+
+
+def sources_reference():
+    """{file: reference lumens} from SOURCES.md (flux~ for IES, integrated % x lamp flux for LDT),
+    with the number of significant digits given, to size the rounding tolerance."""
+    text = open(os.path.join(REAL, "SOURCES.md"), encoding="utf-8").read()
+    refs = {}
+    for m in re.finditer(r"^- `([^`]+)` <-.*?\n(.*?)(?=^- `|^## |\Z)", text, re.S | re.M):
+        name, block = m.group(1), m.group(2)
+        flux = re.search(r"flux~([\d.]+) lm", block)
+        pct = re.search(r"integrated ~([\d.]+)%", block)
+        lamps = re.search(r"lamp sets: -?\d+ x ([\d.]+) lm", block)
+        if flux:
+            refs[name] = (float(flux.group(1)), 0.5 / float(flux.group(1)))
+        elif pct and lamps:
+            value = float(pct.group(1)) / 100.0 * float(lamps.group(1))
+            refs[name] = (value, 0.05 / float(pct.group(1)))
+    return refs
