@@ -33,6 +33,22 @@ def check_candela(candela, path, warnings):
     return c
 
 
+def consistent_poles(theta_deg, grid, path, warnings):
+    """A pole is one direction: planes that disagree there get their mean, with a warning."""
+    grid = np.array(grid, dtype=np.float64)
+    if grid.shape[0] < 2:
+        return grid
+    for j, name in ((0, "first"), (-1, "last")):
+        if abs(theta_deg[j]) > 1e-9 and abs(theta_deg[j] - 180.0) > 1e-9:
+            continue
+        col = grid[:, j]
+        if col.max() - col.min() > 1e-6 * max(col.max(), 1.0):
+            warn(warnings, f"the planes disagree at the pole θ = {theta_deg[j]:g}° ({col.min():g}..{col.max():g} cd, "
+                 "one direction); their mean is used", path)
+            grid[:, j] = col.mean()
+    return grid
+
+
 def _mirror(angles, values, pivot):
     """Append the mirror image about `pivot` (angles ascending, ending at pivot)."""
     back = (2 * pivot - angles[:-1])[::-1]

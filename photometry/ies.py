@@ -6,7 +6,7 @@ import re
 import numpy as np
 
 from .errors import PhotometryError, warn
-from .grid import check_candela, expand_type_ab, expand_type_c
+from .grid import check_candela, consistent_poles, expand_type_ab, expand_type_c
 from .model import LuminousOpening, Photometry
 from .tokens import MAX_VALUES, TokenStream, decode, split_lines
 
@@ -181,6 +181,7 @@ def read_ies(path, data=None, tilt_deg=0.0):
         symmetry, phi, theta, grid = expand_type_c(horizontal, vertical, candela, path, warnings, angle_line)
     else:
         symmetry, phi, theta, grid = expand_type_ab(horizontal, vertical, candela, path, warnings, angle_line)
+    grid = consistent_poles(theta, grid, path, warnings)
     return Photometry(
         path=path, format="ies", version=version, photometric_type=kind, symmetry=symmetry,
         theta_deg=theta, phi_deg=phi, candela=grid, full_azimuth=(kind == "C"),

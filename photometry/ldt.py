@@ -5,7 +5,7 @@ import re
 import numpy as np
 
 from .errors import PhotometryError, warn
-from .grid import check_angles, check_candela, expand_type_c
+from .grid import check_angles, check_candela, consistent_poles, expand_type_c
 from .model import LuminousOpening, Photometry
 from .tokens import MAX_VALUES, TokenStream, decode, split_lines
 
@@ -174,6 +174,7 @@ def read_ldt(path, data=None, tilt_deg=0.0):
         keep = np.concatenate([[True], np.diff(c_full) > 1e-6])
         c_full, v_full = c_full[keep], v_full[keep]
     _, phi, theta, grid = expand_type_c(c_full, gamma, v_full, path, warnings, angle_line)
+    grid = consistent_poles(theta, grid, path, warnings)
 
     model = Photometry(
         path=path, format="ldt", version="EULUMDAT", photometric_type="C", symmetry=_SYMMETRY[isym],

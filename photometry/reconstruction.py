@@ -1,0 +1,401 @@
+"""Reconstruction of the photometric solid: hierarchical singular integrals.
+
+The solid is a sum of levels; level ℓ is a sum of compactly supported kernels
+
+    K(p, t) = 3 (t − p)² / (2π (1 − p)³)  for t = X·Y > p, else 0,
+
+(∫ K dω = 1, support a cap of angular radius α = arccos p), centred on a
+spherical Fibonacci lattice of spacing α/2, each level with half the support
+of the one above and fitted to the residual of the levels above (Noé et al.).
+Two ways to find the kernel weights are offered:
+
+* ``method="published"``: the published discretised singular integral. Kernel
+  centres are pre-interpolated directions (bilinear on the measured grid), each
+  kernel weighted by the residual there times one constant Δω per level,
+  chosen by least squares over the measured points (``delta_omega="lsq"``)
+  or to preserve the level's flux (``delta_omega="flux"``). 5 levels from 90°.
+* ``method="lsq"`` (default): per-kernel weights by damped least squares over
+  the measured points (weighted ×10) and the pre-interpolated directions, with
+  the zonal flux as a constraint row; levels are added until every measured
+  direction is within ``tolerance`` × peak (up to 9 levels, finest 0.35°), and
+  kernels whose support sees no residual are pruned. REFERENCE.md records why:
+  the published form reaches 1 % of peak on 2 of 9 real files.
+
+Symmetric files are fitted on their fundamental domain with mirrored kernel
+images, and evaluated at the query folded into that domain, so the solid is
+symmetric to float precision. Outside the measured range the solid is zero.
+Evaluation touches only the kernels listed for the query's cell of a
+(θ, φ) grid per level, so its cost does not grow with the kernel count.
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import sphere
+
+# Mirror planes of each symmetry in the canonical frame: (axis, sign) folds
+# u[axis] to sign·|u[axis]|. Rotational symmetry folds onto the meridian φ = 0.
+SYMMETRIES = {
+    "none": ((), False),
+    "bilateral_0_180": (((1, 1.0),), False),     # I(C) = I(360° − C): u_y ≥ 0
+    "bilateral_90_270": (((0, -1.0),), False),   # I(C) = I(180° − C): u_x ≤ 0
+    "quadrant": (((0, 1.0), (1, 1.0)), False),
+    "rotational": (((0, 1.0),), True),
+    "lateral": (((2, 1.0),), False),             # Type A/B: I(H) = I(−H)
+    "vertical": (((1, 1.0),), False),            # Type A/B: I(V) = I(−V)
+    "lateral_vertical": (((2, 1.0), (1, 1.0)), False),
+}
+
+
+@dataclass
+class Level:
+    """One level: kernels of support α (1 − p = omp) with weights ``weight``
+    (the peak candela each kernel adds), centres in the canonical frame."""
+
+    alpha: float
+    omp: float
+    centres: np.ndarray          # (m, 3) float64, inside the fundamental domain
+    weight: np.ndarray           # (m,) float64
+    flux_coef: np.ndarray        # (m,) lumens per unit weight
+    stats: dict = field(default_factory=dict)
+
+
+class Domain:
+    """Coverage (the measured θ/φ range) and symmetry folding of one photometry."""
+
+    def __init__(self, model):
+        self.mirrors, self.rotational = SYMMETRIES.get(model.symmetry, ((), False))
+        th, ph = np.radians(model.theta_deg), np.radians(model.phi_deg)
+        self.theta0, self.theta1 = float(th[0]), float(th[-1])
+        self.full_azimuth = bool(model.full_azimuth)
+        self.phi0, self.phi1 = float(ph[0]), float(ph[-1])
+        self.order = 2 ** len(self.mirrors) if not self.rotational else 1
+
+    def fold(self, u):
+        u = np.array(u, dtype=np.float64, copy=True)
+        if self.rotational:
+            return np.stack([np.hypot(u[..., 0], u[..., 1]), np.zeros(u.shape[:-1]), u[..., 2]], -1)
+        for axis, sign in self.mirrors:
+            u[..., axis] = sign * np.abs(u[..., axis])
+        return u
+
+    def in_domain(self, u, margin=0.0):
+        ok = np.ones(u.shape[:-1], dtype=bool)
+        for axis, sign in self.mirrors:
+            ok &= sign * u[..., axis] >= -margin
+        if self.rotational:
+            ok &= np.abs(u[..., 1]) <= margin
+        return ok
+
+    def covered(self, u, margin=0.0):
+        theta, phi = sphere.angles(u)
+        ok = (theta >= self.theta0 - 1e-9 - margin) & (theta <= self.theta1 + 1e-9 + margin)
+        if not self.full_azimuth:
+            ok &= (phi >= self.phi0 - 1e-9 - margin) & (phi <= self.phi1 + 1e-9 + margin)
+        return ok
+
+    def images(self, centres):
+        """Kernel entries: every mirror image of every centre, with its owner index."""
+        owner = np.arange(len(centres))
+        entries, owners = [centres], [owner]
+        flips = [axis for axis, _ in self.mirrors]
+        for mask in range(1, 2 ** len(flips)):
+            c = centres.copy()
+            for b, axis in enumerate(flips):
+                if mask >> b & 1:
+                    c[:, axis] = -c[:, axis]
+            entries.append(c)
+            owners.append(owner)
+        return np.concatenate(entries), np.concatenate(owners)
+
+
+def _flux_coefficients(domain, centres, alpha, omp):
+    """Lumens per unit kernel weight: ∫ over the covered sphere of the kernel and its images."""
+    scale = 2.0 * np.pi * omp / 3.0               # ∫ s² dω over a full cap, s = (t−p)/(1−p)
+    if domain.rotational:
+        return _flux_coefficients_rotational(domain, centres, alpha, omp)
+    theta, phi = sphere.angles(centres)
+    cov = np.ones(len(centres))
+    near = (theta - alpha < domain.theta0 - 1e-12) & (domain.theta0 > 1e-9)
+    near |= (theta + alpha > domain.theta1 + 1e-12) & (domain.theta1 < np.pi - 1e-9)
+    if not domain.full_azimuth:
+        half = np.where(np.sin(theta) > np.sin(alpha),
+                        np.arcsin(np.clip(np.sin(alpha) / np.maximum(np.sin(theta), 1e-300), 0, 1)), np.pi)
+        near |= (theta < alpha) | (theta > np.pi - alpha) | (phi - half < domain.phi0) | (phi + half > domain.phi1)
+    idx = np.nonzero(near)[0]
+    if len(idx):
+        s, beta, w = sphere.cap_quadrature()
+        c = centres[idx]
+        t1, t2 = sphere.tangent_frames(c)
+        one_minus_t = (1.0 - s) * omp
+        t = 1.0 - one_minus_t
+        r = np.sqrt(one_minus_t * (1.0 + t))
+        pts = (t[None, :, None] * c[:, None, :]
+               + r[None, :, None] * (np.cos(beta)[None, :, None] * t1[:, None, :]
+                                     + np.sin(beta)[None, :, None] * t2[:, None, :]))
+        inside = domain.covered(pts.reshape(-1, 3)).reshape(len(idx), -1)
+        cov[idx] = inside @ (w * s * s)
+    return domain.order * scale * cov
+
+
+def _flux_coefficients_rotational(domain, centres, alpha, omp):
+    """Rotational: 2π ∫ [k(X·Y) + k(X·Y')] sin θ dθ over the covered θ range, X on the
+    meridian, Y' the mirror image of Y across the axis (angle −θ_i, or 2π − θ_i)."""
+    x, w = np.polynomial.legendre.leggauss(24)
+    theta_i = np.arctan2(centres[:, 0], centres[:, 2])
+    out = np.zeros(len(centres))
+    for centre, sign in ((theta_i, -1.0), (-theta_i, 1.0), (2 * np.pi - theta_i, 1.0)):
+        lo = np.clip(centre - alpha, domain.theta0, domain.theta1)
+        hi = np.clip(centre + alpha, domain.theta0, domain.theta1)
+        half = 0.5 * (hi - lo)
+        th = 0.5 * (hi + lo)[:, None] + half[:, None] * x[None, :]
+        # chord² = 4 sin²((θ − θ_i)/2) to the centre, 4 sin²((θ + θ_i)/2) to its image
+        s = 1.0 - (2.0 * np.sin(0.5 * (th + sign * theta_i[:, None])) ** 2) / omp
+        out += 2.0 * np.pi * half * ((np.maximum(s, 0.0) ** 2 * np.sin(th)) @ w)
+    return out
+
+
+class _NormalEquations:
+    """Damped normal equations (AᵀA + λ²I) x = y of a sparse A (rows, cols, vals),
+    solved by Jacobi-preconditioned conjugate gradients."""
+
+    def __init__(self, rows, cols, vals, m, n, damp):
+        self.rows, self.cols, self.vals, self.m, self.n = rows, cols, vals, m, n
+        self.damp2 = damp * damp
+        self.diag = np.bincount(cols, vals * vals, minlength=n) + self.damp2
+
+    def apply(self, x):
+        ax = np.bincount(self.rows, self.vals * x[self.cols], minlength=self.m)
+        return np.bincount(self.cols, self.vals * ax[self.rows], minlength=self.n) + self.damp2 * x
+
+    def rmatvec(self, b):
+        return np.bincount(self.cols, self.vals * b[self.rows], minlength=self.n)
+
+    def solve(self, y, iters=300, tol=1e-7):
+        x = np.zeros(self.n)
+        r = y.copy()
+        z = r / self.diag
+        p = z.copy()
+        rz = float(r @ z)
+        stop = tol * tol * float(y @ y)
+        for _ in range(iters):
+            if float(r @ r) <= stop or rz == 0.0:
+                break
+            q = self.apply(p)
+            a = rz / float(p @ q)
+            x += a * p
+            r -= a * q
+            z = r / self.diag
+            rz_new = float(r @ z)
+            p = z + (rz_new / rz) * p
+            rz = rz_new
+        return x
+
+
+def _constrained_lsq(rows, cols, vals, b, n, damp, coef=None, target=0.0):
+    """min |A x − b|² + λ²|x|², subject to coef·x = target when coef is given."""
+    ne = _NormalEquations(rows, cols, vals, len(b), n, damp)
+    x0 = ne.solve(ne.rmatvec(b))
+    if coef is None:
+        return x0
+    z = ne.solve(coef)
+    cz = float(coef @ z)
+    return x0 if cz <= 0 else x0 + (target - float(coef @ x0)) / cz * z
+
+
+class Fitter:
+    """Builds the levels of a solid from a ``Photometry``."""
+
+    def __init__(self, model, domain):
+        self.model, self.domain = model, domain
+        self.peak = max(model.max_candela, 0.0)
+        self.flux_target = model.flux()
+        T, P = np.meshgrid(np.radians(model.theta_deg), np.radians(model.phi_deg))
+        u = domain.fold(sphere.unit(T, P).reshape(-1, 3))
+        values = model.candela.reshape(-1)
+        key = np.round(u * 1e9).astype(np.int64)
+        _, first = np.unique(key, axis=0, return_index=True)
+        first = np.sort(first)
+        self.nodes, self.node_values = u[first], values[first]
+
+    def sample(self, u):
+        """Bilinear pre-interpolation of the measured grid at canonical unit vectors."""
+        theta, phi = sphere.angles(u)
+        phi_deg = np.degrees(phi)
+        if self.model.full_azimuth:
+            phi_deg = np.mod(phi_deg, 360.0)
+        return self.model.sample_canonical(np.degrees(theta), phi_deg)
+
+    def lattice(self, spacing, margin=0.0):
+        """Quasi-uniform directions of the given spacing inside the domain and coverage."""
+        d = self.domain
+        if d.rotational:
+            th = np.arange(d.theta0 - margin, d.theta1 + margin + 1e-12, spacing)
+            th = np.clip(th, 0.0, np.pi)
+            return np.unique(sphere.unit(th, np.zeros_like(th)), axis=0)
+        u = sphere.fibonacci(sphere.count_for_spacing(spacing))
+        return u[d.in_domain(u, margin=margin) & d.covered(u, margin=margin)]
+
+
+def _level_matrix(domain, points, centres, omp):
+    entries, owner = domain.images(centres)
+    pi, ei, s = sphere.pairs(points, entries, omp)
+    return pi, owner[ei], s * s
+
+
+def evaluate_levels(domain, levels, u_folded):
+    out = np.zeros(len(u_folded))
+    for lv in levels:
+        pi, ci, k = _level_matrix(domain, u_folded, lv.centres, lv.omp)
+        out += np.bincount(pi, lv.weight[ci] * k, minlength=len(u_folded))
+    return out
+
+
+def _near(points, centres, alpha):
+    """Mask of points within about α (a cell of chord α, dilated once) of any centre."""
+    h = math.sqrt(2.0 * sphere.one_minus_cos(alpha))
+    n = int(math.ceil(2.0 / h)) + 3
+
+    def key(c):
+        return (c[:, 0] * n + c[:, 1]) * n + c[:, 2]
+    cc = np.floor((centres + 1.0) / h).astype(np.int64) + 1
+    shifts = np.array([(i, j, k) for i in (-1, 0, 1) for j in (-1, 0, 1) for k in (-1, 0, 1)])
+    keys = np.unique(key((cc[:, None, :] + shifts[None]).reshape(-1, 3)))
+    cp = np.floor((points + 1.0) / h).astype(np.int64) + 1
+    return np.isin(key(cp), keys)
+
+
+def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=10.0,
+            prune=0.5, damp=1e-3, progress=None):
+    d, peak = fitter.domain, fitter.peak
+    max_levels = 9 if levels is None else int(levels)
+    out = []
+    nodes, r_nodes = fitter.nodes, fitter.node_values.astype(np.float64).copy()
+    flux = 0.0
+    if peak <= 0:
+        return out
+    for ell in range(max_levels):
+        alpha = math.radians(alpha0_deg) / 2 ** ell
+        omp = sphere.one_minus_cos(alpha)
+        centres = fitter.lattice(alpha / 2.0, margin=alpha / 4.0)
+        pn, cn, kn = _level_matrix(d, nodes, centres, omp)
+        # Prune: a kernel is fitted only where a measured direction in its support
+        # is still off by more than prune·tolerance·peak (the first level is complete).
+        active = np.ones(len(centres), dtype=bool) if ell == 0 else \
+            np.bincount(cn, np.abs(r_nodes[pn]) > prune * tolerance * peak, minlength=len(centres)) > 0
+        if not np.any(active):
+            continue
+        remap = np.cumsum(active) - 1
+        keep = active[cn]
+        pn, cn, kn = pn[keep], remap[cn[keep]], kn[keep]
+        centres = centres[active]
+        n = len(centres)
+        # Pre-interpolated directions fill the holes between measured ones, near the active kernels.
+        pre = fitter.lattice(alpha / 2.0 / math.sqrt(2.0))
+        if ell > 0 and not d.rotational:
+            pre = pre[_near(pre, centres, alpha)]
+        r_pre = fitter.sample(pre) - evaluate_levels(d, out, pre)
+        pp, cp, kp = _level_matrix(d, pre, centres, omp)
+        node_rows = np.unique(pn)
+        pre_rows = np.unique(pp)
+        row_n = np.full(len(nodes), -1)
+        row_n[node_rows] = np.arange(len(node_rows))
+        row_p = np.full(len(pre), -1)
+        row_p[pre_rows] = len(node_rows) + np.arange(len(pre_rows))
+        wn = math.sqrt(node_weight)
+        rows = np.concatenate([row_n[pn], row_p[pp]])
+        cols = np.concatenate([cn, cp])
+        vals = np.concatenate([kn * wn, kp])
+        rhs = np.concatenate([r_nodes[node_rows] * wn, r_pre[pre_rows]])
+        coef = _flux_coefficients(d, centres, alpha, omp)
+        x = _constrained_lsq(rows, cols, vals, rhs, n, damp, coef=coef, target=fitter.flux_target - flux)
+        lv = Level(alpha, omp, centres, x, coef)
+        out.append(lv)
+        flux += float(coef @ x)
+        r_nodes -= np.bincount(pn, x[cn] * kn, minlength=len(nodes))
+        err = float(np.max(np.abs(r_nodes))) / peak
+        flux_err = flux / fitter.flux_target - 1.0 if fitter.flux_target > 0 else 0.0
+        lv.stats = {"level": ell, "alpha_deg": math.degrees(alpha), "kernels": n,
+                    "max_error": err, "flux_error": flux_err}
+        if progress:
+            progress(lv.stats)
+        if err <= tolerance:
+            break
+    return out
+
+
+def fit_published(fitter, levels=5, delta_omega="lsq", alpha0_deg=90.0, tolerance=0.0, progress=None):
+    """The published hierarchy: kernels at pre-interpolated directions, one Δω per level."""
+    d, peak = fitter.domain, fitter.peak
+    out = []
+    flux = 0.0
+    if peak <= 0:
+        return out
+    nodes = fitter.nodes
+    r_nodes = fitter.node_values.astype(np.float64).copy()
+    for ell in range(int(levels or 5)):
+        alpha = math.radians(alpha0_deg) / 2 ** ell
+        omp = sphere.one_minus_cos(alpha)
+        centres = fitter.lattice(alpha / 2.0)
+        if len(centres) == 0:
+            continue
+        residual = fitter.sample(centres) - evaluate_levels(d, out, centres)
+        k_max = 3.0 / (2.0 * np.pi * omp)            # K(p, 1)
+        coef = _flux_coefficients(d, centres, alpha, omp)
+        pn, cn, kn = _level_matrix(d, nodes, centres, omp)
+        g = np.bincount(pn, residual[cn] * k_max * kn, minlength=len(nodes))      # G_j / Δω
+        if delta_omega == "flux":
+            denom = float((residual * k_max) @ coef)
+            dw = (fitter.flux_target - flux) / denom if abs(denom) > 1e-30 else 0.0
+        else:
+            gg = float(g @ g)
+            dw = float(r_nodes @ g) / gg if gg > 0 else 0.0
+        weight = residual * k_max * dw
+        lv = Level(alpha, omp, centres, weight, coef)
+        out.append(lv)
+        flux += float(coef @ weight)
+        r_nodes -= g * dw
+        err = float(np.max(np.abs(r_nodes))) / peak
+        lv.stats = {"level": ell, "alpha_deg": math.degrees(alpha), "kernels": len(centres),
+                    "delta_omega_sr": dw, "max_error": err,
+                    "flux_error": flux / fitter.flux_target - 1.0 if fitter.flux_target > 0 else 0.0}
+        if progress:
+            progress(lv.stats)
+        if tolerance and err <= tolerance:
+            break
+    return out
+
+
+def reconstruct(model, levels=None, tolerance=0.008, mode="kernel", method="lsq", delta_omega="lsq",
+                resolution=(512, 1024), progress=None, **options):
+    """Reconstruct the photometric solid of a ``Photometry``.
+
+    levels: maximum number of levels (default: 9 for ``lsq``, as many as the
+        tolerance needs; 5 for ``published``).
+    tolerance: stop once every measured direction is within this fraction of the peak.
+    mode: ``"kernel"`` evaluates the kernel sum; ``"baked"`` evaluates a bilinear
+        table of it with ``resolution`` = (n_theta, n_phi) nodes.
+    method: ``"lsq"`` or ``"published"``; delta_omega (published): ``"lsq"`` or ``"flux"``.
+    """
+    from .solid import Solid
+    if mode not in ("kernel", "baked"):
+        raise ValueError(f"unknown reconstruction mode {mode!r} (expected 'kernel' or 'baked')")
+    domain = Domain(model)
+    start = time.perf_counter()
+    fitter = Fitter(model, domain)
+    if method == "lsq":
+        lv = fit_lsq(fitter, levels=levels, tolerance=tolerance, progress=progress, **options)
+    elif method == "published":
+        lv = fit_published(fitter, levels=5 if levels is None else levels, delta_omega=delta_omega,
+                           progress=progress, **options)
+    else:
+        raise ValueError(f"unknown reconstruction method {method!r} (expected 'lsq' or 'published')")
+    fit_time = time.perf_counter() - start
+    solid = Solid(model, domain, lv, method=method, fit_time=fit_time, nodes=fitter.nodes,
+                  node_values=fitter.node_values)
+    if mode == "baked":
+        solid = solid.baked(resolution)
+    return solid

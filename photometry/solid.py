@@ -1,0 +1,287 @@
+"""The reconstructed photometric solid and its evaluation (numpy float64, Dr.Jit float32).
+
+``solid.evaluate(dirs)`` takes unit vectors in the luminaire frame (nadir +Z,
+C = 0° at +X, C = 90° at −Y): an (N, 3) numpy array gives candela as a float64
+numpy array; a Dr.Jit ``Array3f`` (any backend, e.g. ``mi.Vector3f``) gives a
+Dr.Jit ``Float`` computed in float32 inside the caller's kernel.
+"""
+
+import math
+
+import numpy as np
+
+from . import sphere
+
+
+def _is_drjit(x):
+    return type(x).__module__.startswith("drjit")
+
+
+def _backend_types(d):
+    """Float, UInt32, Array2f and Texture2f of the Dr.Jit backend that `d` lives on."""
+    import drjit as dr
+    Float = dr.value_t(d) if hasattr(dr, "value_t") else type(d.x)
+    if not dr.is_array_v(Float):
+        Float = type(d.x)
+    module = __import__(Float.__module__, fromlist=["Float"])
+    return Float, module.UInt32, module.Array2f, getattr(module, "Texture2f", None), module.TensorXf
+
+
+class _Stack:
+    """(θ, φ) cell lists of one level for the Dr.Jit evaluation, built in numpy."""
+
+    def __init__(self, domain, level, max_rows=256):
+        alpha = level.alpha
+        entries, owner = domain.images(level.centres)
+        weight = level.weight[owner]
+        keep = weight != 0.0
+        for axis, sign in domain.mirrors:   # images farther than α from the domain are never reached
+            keep &= sign * entries[:, axis] >= -math.sin(alpha) - 1e-9
+        if domain.rotational:
+            keep &= True
+        entries, weight = entries[keep], weight[keep]
+        self.n_theta = int(np.clip(math.ceil(np.pi / (0.75 * alpha)), 1, max_rows))
+        self.n_phi = 1 if domain.rotational else int(min(2 * self.n_theta, 2 * max_rows))
+        self.entries, self.weight = entries, weight
+        self.inv_2omp = 1.0 / (2.0 * level.omp)
+        self.offsets, self.lists = self._cells(entries, alpha)
+
+    def _cells(self, entries, alpha):
+        nt, nph = self.n_theta, self.n_phi
+        dth, dph = np.pi / nt, 2 * np.pi / nph
+        theta, phi = sphere.angles(entries)
+        pad = 1e-6
+        a0 = np.clip(np.floor((theta - alpha - pad) / dth), 0, nt - 1).astype(np.int64)
+        a1 = np.clip(np.floor((theta + alpha + pad) / dth), 0, nt - 1).astype(np.int64)
+        polar = (theta - alpha <= pad) | (theta + alpha >= np.pi - pad) | (nph == 1)
+        st = np.maximum(np.sin(theta), 1e-300)
+        half = np.where(polar, np.pi, np.arcsin(np.clip(math.sin(alpha) / st, 0.0, 1.0)) + pad)
+        b0 = np.floor((phi - half + np.pi) / dph).astype(np.int64)
+        b1 = np.floor((phi + half + np.pi) / dph).astype(np.int64)
+        b0 = np.where(polar, 0, b0)
+        b1 = np.where(polar, nph - 1, np.minimum(b1, b0 + nph - 1))
+        rows, cols = a1 - a0 + 1, b1 - b0 + 1
+        count = rows * cols
+        e = np.repeat(np.arange(len(entries)), count)
+        k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+        a = a0[e] + k // cols[e]
+        b = np.mod(b0[e] + k % cols[e], nph)
+        cell = a * nph + b
+        order = np.lexsort((e, cell))
+        cell, e = cell[order], e[order]
+        offsets = np.searchsorted(cell, np.arange(nt * nph + 1)).astype(np.uint32)
+        return offsets, e.astype(np.uint32)
+
+
+class Solid:
+    """A reconstructed photometric solid (kernel sum); see ``photometry.reconstruction``."""
+
+    mode = "kernel"
+
+    def __init__(self, model, domain, levels, method, fit_time, nodes, node_values):
+        self.model, self.domain, self.levels = model, domain, levels
+        self.method, self.fit_time = method, fit_time
+        self.nodes, self.node_values = nodes, node_values
+        self.frame = model.frame
+        self._device = {}
+
+    # -- numpy -------------------------------------------------------------
+    def kernel_sum(self, u_folded):
+        """The raw kernel sum (before clamping) at folded canonical unit vectors."""
+        from .reconstruction import evaluate_levels
+        return evaluate_levels(self.domain, self.levels, u_folded)
+
+    def evaluate_canonical(self, u):
+        u = np.asarray(u, dtype=np.float64)
+        value = np.maximum(self.kernel_sum(self.domain.fold(u)), 0.0)
+        return np.where(self.domain.covered(u), value, 0.0)
+
+    def evaluate(self, dirs):
+        """Candela for unit vectors in the luminaire frame (numpy (N, 3) or Dr.Jit Array3f)."""
+        if _is_drjit(dirs):
+            return self.evaluate_drjit(dirs)
+        d = np.asarray(dirs, dtype=np.float64)
+        return self.evaluate_canonical(d @ self.frame)
+
+    def flux(self):
+        """Luminous flux (lm) of the kernel sum over the measured range."""
+        return float(sum(lv.flux_coef @ lv.weight for lv in self.levels))
+
+    @property
+    def kernels(self):
+        return int(sum(len(lv.weight) for lv in self.levels))
+
+    @property
+    def nbytes(self):
+        """Memory of the hierarchy: per kernel a lattice index (int32) and a weight
+        (float32); per level its support and lattice size (the centres are implicit)."""
+        return 8 * self.kernels + 16 * len(self.levels)
+
+    @property
+    def device_nbytes(self):
+        """Memory of the evaluation buffers (explicit centres and cell lists)."""
+        total = 0
+        for st in self._stacks():
+            total += 16 * len(st.weight) + 4 * (len(st.offsets) + len(st.lists))
+        return total
+
+    def stats(self):
+        return [dict(lv.stats) for lv in self.levels]
+
+    # -- Dr.Jit --------------------------------------------------------------
+    def _stacks(self):
+        if not hasattr(self, "_stack_cache"):
+            self._stack_cache = [_Stack(self.domain, lv) for lv in self.levels if len(lv.weight)]
+        return self._stack_cache
+
+    def _device_buffers(self, Float, UInt32):
+        key = Float
+        if key not in self._device:
+            bufs = []
+            for st in self._stacks():
+                c = st.entries.astype(np.float32)
+                bufs.append(dict(
+                    x=Float(c[:, 0]), y=Float(c[:, 1]), z=Float(c[:, 2]), w=Float(st.weight.astype(np.float32)),
+                    offsets=UInt32(st.offsets), lists=UInt32(st.lists), n_theta=st.n_theta, n_phi=st.n_phi,
+                    inv_2omp=float(st.inv_2omp)))
+            self._device[key] = bufs
+        return self._device[key]
+
+    def _to_canonical_drjit(self, d):
+        F = self.frame
+        comps = (d.x, d.y, d.z)
+        return [sum(comps[k] * float(F[k][j]) for k in range(3) if F[k][j] != 0.0) for j in range(3)]
+
+    def _covered_drjit(self, dr, u, Float):
+        theta = dr.atan2(dr.sqrt(dr.fma(u[0], u[0], u[1] * u[1])), u[2])
+        dom = self.domain
+        ok = (theta >= dom.theta0 - 1e-6) & (theta <= dom.theta1 + 1e-6)
+        if not dom.full_azimuth:
+            phi = dr.atan2(u[1], u[0])
+            ok &= (phi >= dom.phi0 - 1e-6) & (phi <= dom.phi1 + 1e-6)
+        return ok
+
+    def _fold_drjit(self, dr, u, Float):
+        dom = self.domain
+        if dom.rotational:
+            return [dr.sqrt(dr.fma(u[0], u[0], u[1] * u[1])), Float(0.0), u[2]]
+        u = list(u)
+        for axis, sign in dom.mirrors:
+            u[axis] = dr.abs(u[axis]) if sign > 0 else -dr.abs(u[axis])
+        return u
+
+    def evaluate_drjit(self, d, active=True):
+        import drjit as dr
+        Float, UInt32, *_ = _backend_types(d)
+        u = self._to_canonical_drjit(d)
+        covered = self._covered_drjit(dr, u, Float)
+        f = self._fold_drjit(dr, u, Float)
+        theta = dr.atan2(dr.sqrt(dr.fma(f[0], f[0], f[1] * f[1])), f[2])
+        phi = dr.atan2(f[1], f[0]) + math.pi
+        total = Float(0.0)
+        for b in self._device_buffers(Float, UInt32):
+            a = dr.clip(UInt32(dr.floor(theta * (b["n_theta"] / math.pi))), 0, b["n_theta"] - 1)
+            c = dr.clip(UInt32(dr.floor(phi * (b["n_phi"] / (2 * math.pi)))), 0, b["n_phi"] - 1)
+            cell = a * b["n_phi"] + c
+            start = dr.gather(UInt32, b["offsets"], cell, covered)
+            end = dr.gather(UInt32, b["offsets"], cell + 1, covered)
+            total = self._sum_cell(dr, Float, UInt32, b, f, start, end, total)
+        return dr.select(covered, dr.maximum(total, 0.0), 0.0)
+
+    @staticmethod
+    def _sum_cell(dr, Float, UInt32, b, f, start, end, total):
+        fx, fy, fz = f
+        inv = b["inv_2omp"]
+
+        def cond(i, acc):
+            return i < end
+
+        def body(i, acc):
+            e = dr.gather(UInt32, b["lists"], i)
+            dx = fx - dr.gather(Float, b["x"], e)
+            dy = fy - dr.gather(Float, b["y"], e)
+            dz = fz - dr.gather(Float, b["z"], e)
+            s = 1.0 - dr.fma(dx, dx, dr.fma(dy, dy, dz * dz)) * inv
+            s = dr.maximum(s, 0.0)
+            return i + 1, dr.fma(dr.gather(Float, b["w"], e), s * s, acc)
+
+        _, total = dr.while_loop(state=(UInt32(start), Float(total)), cond=cond, body=body,
+                                 labels=("i", "acc"))
+        return total
+
+    # -- baking --------------------------------------------------------------
+    def baked(self, resolution=(361, 721)):
+        return BakedSolid(self, resolution)
+
+
+class BakedSolid:
+    """The kernel solid sampled on a (θ, φ) table, evaluated bilinearly (one texture lookup)."""
+
+    mode = "baked"
+
+    def __init__(self, solid, resolution=(361, 721)):
+        self.solid = solid
+        self.model, self.domain, self.frame = solid.model, solid.domain, solid.frame
+        self.method, self.levels = solid.method, solid.levels
+        self.n_theta, self.n_phi = int(resolution[0]), int(resolution[1])
+        if self.n_theta < 2 or self.n_phi < 2:
+            raise ValueError(f"baked resolution must be at least (2, 2), got {resolution}")
+        th = np.linspace(0.0, np.pi, self.n_theta)
+        ph = np.linspace(-np.pi, np.pi, self.n_phi)
+        T, P = np.meshgrid(th, ph, indexing="ij")
+        dom = self.domain
+        # Nodes outside the measured range take the value at its edge, so the
+        # bilinear blend inside the range never mixes in the zero outside it.
+        Tc = np.clip(T, dom.theta0, dom.theta1)
+        Pc = P if dom.full_azimuth else np.clip(P, dom.phi0, dom.phi1)
+        u = sphere.unit(Tc, Pc).reshape(-1, 3)
+        table = np.maximum(solid.kernel_sum(dom.fold(u)), 0.0).reshape(self.n_theta, self.n_phi)
+        self.table = table
+        self.fit_time = solid.fit_time
+        self._device = {}
+
+    def flux(self):
+        return self.solid.flux()
+
+    @property
+    def nbytes(self):
+        return 4 * self.table.size
+
+    @property
+    def device_nbytes(self):
+        return 4 * self.table.size
+
+    def stats(self):
+        return self.solid.stats()
+
+    def evaluate(self, dirs):
+        if _is_drjit(dirs):
+            return self.evaluate_drjit(dirs)
+        u = np.asarray(dirs, dtype=np.float64) @ self.frame
+        theta, phi = sphere.angles(u)
+        x = np.clip((phi + np.pi) / (2 * np.pi) * (self.n_phi - 1), 0, self.n_phi - 1)
+        y = np.clip(theta / np.pi * (self.n_theta - 1), 0, self.n_theta - 1)
+        i0 = np.minimum(np.floor(x).astype(int), self.n_phi - 2)
+        j0 = np.minimum(np.floor(y).astype(int), self.n_theta - 2)
+        fx, fy = x - i0, y - j0
+        t = self.table
+        v = ((1 - fy) * ((1 - fx) * t[j0, i0] + fx * t[j0, i0 + 1])
+             + fy * ((1 - fx) * t[j0 + 1, i0] + fx * t[j0 + 1, i0 + 1]))
+        return np.where(self.domain.covered(u), v, 0.0)
+
+    def evaluate_drjit(self, d, active=True):
+        import drjit as dr
+        Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(d)
+        if Float not in self._device:
+            data = TensorXf(self.table.astype(np.float32).reshape(self.n_theta, self.n_phi, 1))
+            self._device[Float] = Texture2f(data, filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
+        tex = self._device[Float]
+        u = self.solid._to_canonical_drjit(d)
+        covered = self.solid._covered_drjit(dr, u, Float)
+        theta = dr.atan2(dr.sqrt(dr.fma(u[0], u[0], u[1] * u[1])), u[2])
+        phi = dr.atan2(u[1], u[0])
+        # Texel centres sit at (i + 0.5)/N: node i of the table is texel i.
+        x = ((phi + math.pi) * ((self.n_phi - 1) / (2 * math.pi)) + 0.5) * (1.0 / self.n_phi)
+        y = (theta * ((self.n_theta - 1) / math.pi) + 0.5) * (1.0 / self.n_theta)
+        value = tex.eval(Array2f(x, y), covered)[0]
+        return dr.select(covered, value, 0.0)
