@@ -112,32 +112,63 @@ class Domain:
         return np.concatenate(entries), np.concatenate(owners)
 
 
-def _flux_coefficients(domain, centres, alpha, omp):
-    """Lumens per unit kernel weight: ∫ over the covered sphere of the kernel and its images."""
-    scale = 2.0 * np.pi * omp / 3.0               # ∫ s² dω over a full cap, s = (t−p)/(1−p)
+def _flux_coefficients(domain, centres, alpha, omp, n_rings=1024, n_phi_rings=64, n_beta=128):
+    """Lumens per unit kernel weight: the integral, over the covered sphere, of the
+    kernel and its mirror images = |G| × ∫ over the covered part of its cap.
+
+    The cap is integrated ring by ring (midpoint rule in t = cos ρ: the covered
+    fraction of a ring has square-root kinks where rings touch the boundary, so
+    many rings beat few Gauss nodes); on each ring the part with θ0 ≤ θ ≤ θ1 is an
+    arc found in closed form from cos θ = cos θc cos ρ + sin θc sin ρ cos β
+    (β from the direction to the pole). φ limits (Types A/B) are resolved by
+    sampling β on the ring.
+    """
     if domain.rotational:
         return _flux_coefficients_rotational(domain, centres, alpha, omp)
+    scale = 2.0 * np.pi * omp / 3.0               # ∫ s² dω over a full cap, s = (t−p)/(1−p)
     theta, phi = sphere.angles(centres)
+    def rings(n):
+        s = (np.arange(n) + 0.5) / n
+        w = (s + 0.5 / n) ** 3 - (s - 0.5 / n) ** 3      # exact kernel mass 3∫s² ds of each ring
+        cos_rho = 1.0 - (1.0 - s) * omp
+        return w, cos_rho, np.sqrt((1.0 - s) * omp * (1.0 + cos_rho))
+    ring_w, cos_rho, sin_rho = rings(n_rings)
     cov = np.ones(len(centres))
-    near = (theta - alpha < domain.theta0 - 1e-12) & (domain.theta0 > 1e-9)
-    near |= (theta + alpha > domain.theta1 + 1e-12) & (domain.theta1 < np.pi - 1e-9)
+    lo_cut = domain.theta0 > 1e-9
+    hi_cut = domain.theta1 < np.pi - 1e-9
+    near = np.zeros(len(centres), dtype=bool)
+    if lo_cut:
+        near |= theta - alpha < domain.theta0
+    if hi_cut:
+        near |= theta + alpha > domain.theta1
+    phi_near = np.zeros(len(centres), dtype=bool)
     if not domain.full_azimuth:
-        half = np.where(np.sin(theta) > np.sin(alpha),
+        half = np.where((theta > alpha) & (theta < np.pi - alpha),
                         np.arcsin(np.clip(np.sin(alpha) / np.maximum(np.sin(theta), 1e-300), 0, 1)), np.pi)
-        near |= (theta < alpha) | (theta > np.pi - alpha) | (phi - half < domain.phi0) | (phi + half > domain.phi1)
-    idx = np.nonzero(near)[0]
+        phi_near = (phi - half < domain.phi0) | (phi + half > domain.phi1)
+    idx = np.nonzero(near & ~phi_near)[0]
     if len(idx):
-        s, beta, w = sphere.cap_quadrature()
-        c = centres[idx]
-        t1, t2 = sphere.tangent_frames(c)
-        one_minus_t = (1.0 - s) * omp
-        t = 1.0 - one_minus_t
-        r = np.sqrt(one_minus_t * (1.0 + t))
-        pts = (t[None, :, None] * c[:, None, :]
-               + r[None, :, None] * (np.cos(beta)[None, :, None] * t1[:, None, :]
-                                     + np.sin(beta)[None, :, None] * t2[:, None, :]))
-        inside = domain.covered(pts.reshape(-1, 3)).reshape(len(idx), -1)
-        cov[idx] = inside @ (w * s * s)
+        ct, st = np.cos(theta[idx])[:, None], np.sin(theta[idx])[:, None]
+        denom = np.maximum(st * sin_rho[None, :], 1e-300)
+        base = ct * cos_rho[None, :]
+        q1 = (math.cos(domain.theta1) - base) / denom if hi_cut else np.full_like(base, -2.0)
+        q0 = (math.cos(domain.theta0) - base) / denom if lo_cut else np.full_like(base, 2.0)
+        frac = np.maximum(np.arccos(np.clip(q1, -1, 1)) - np.arccos(np.clip(q0, -1, 1)), 0.0) / np.pi
+        cov[idx] = frac @ ring_w
+    idx = np.nonzero(phi_near)[0]
+    if len(idx):
+        ring_w, cos_rho, sin_rho = rings(n_phi_rings)
+        n_rings = n_phi_rings
+        beta = (np.arange(n_beta) + 0.5) * 2.0 * np.pi / n_beta
+        t1, t2 = sphere.tangent_frames(centres[idx])
+        for i0 in range(0, len(idx), 256):
+            sl = slice(i0, i0 + 256)
+            c, a1, a2 = centres[idx][sl], t1[sl], t2[sl]
+            ring = np.cos(beta)[None, None, :, None] * a1[:, None, None, :] + \
+                np.sin(beta)[None, None, :, None] * a2[:, None, None, :]
+            pts = cos_rho[None, :, None, None] * c[:, None, None, :] + sin_rho[None, :, None, None] * ring
+            inside = domain.covered(pts.reshape(-1, 3)).reshape(len(c), n_rings, n_beta).mean(axis=2)
+            cov[idx[sl]] = inside @ ring_w
     return domain.order * scale * cov
 
 
@@ -229,6 +260,15 @@ class Fitter:
             phi_deg = np.mod(phi_deg, 360.0)
         return self.model.sample_canonical(np.degrees(theta), phi_deg)
 
+    def watch_lattice(self, spacing):
+        """Lattice directions in the domain with the full-sphere solid angle each stands for."""
+        d = self.domain
+        u = self.lattice(spacing)
+        if d.rotational:
+            theta = np.arctan2(u[:, 0], u[:, 2])
+            return u, 2.0 * np.pi * np.sin(theta) * spacing
+        return u, np.full(len(u), 4.0 * np.pi / sphere.count_for_spacing(spacing) * d.order)
+
     def lattice(self, spacing, margin=0.0):
         """Quasi-uniform directions of the given spacing inside the domain and coverage."""
         d = self.domain
@@ -269,11 +309,20 @@ def _near(points, centres, alpha):
 
 
 def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=10.0,
-            prune=0.5, damp=1e-3, progress=None):
+            prune=0.5, damp=1e-3, negative_flux=0.001, relative_floor=0.05, progress=None):
+    """Per-kernel least squares, level by level (see the module docstring).
+
+    Besides the measured directions, a 1° watch lattice tracks where the kernel
+    sum dips below zero: those directions join the fit of the next level (their
+    target is the bilinear value), and levels are added until the flux that
+    clamping at zero would add is below ``negative_flux`` of the total.
+    """
     d, peak = fitter.domain, fitter.peak
     max_levels = 9 if levels is None else int(levels)
     out = []
     nodes, r_nodes = fitter.nodes, fitter.node_values.astype(np.float64).copy()
+    watch, watch_sr = fitter.watch_lattice(math.radians(1.0))
+    r_watch = fitter.sample(watch)
     flux = 0.0
     if peak <= 0:
         return out
@@ -281,13 +330,23 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         alpha = math.radians(alpha0_deg) / 2 ** ell
         omp = sphere.one_minus_cos(alpha)
         centres = fitter.lattice(alpha / 2.0, margin=alpha / 4.0)
-        pn, cn, kn = _level_matrix(d, nodes, centres, omp)
+        negative = np.nonzero(r_watch > fitter.sample(watch) + 0.1 * tolerance * peak)[0] if ell else \
+            np.zeros(0, dtype=np.int64)
+        extra, r_extra = watch[negative], r_watch[negative]
+        known = np.concatenate([nodes, extra])
+        r_known = np.concatenate([r_nodes, r_extra])
+        pn, cn, kn = _level_matrix(d, known, centres, omp)
         # Prune: a kernel is fitted only where a measured direction in its support
-        # is still off by more than prune·tolerance·peak (the first level is complete).
+        # is still off by more than prune·tolerance·peak, or the sum dips below
+        # zero (the first level is complete).
+        f_known = np.concatenate([fitter.node_values, fitter.sample(extra)])
+        scale = np.maximum(np.abs(f_known), relative_floor * peak)
+        off = np.abs(r_known) > prune * tolerance * scale
+        off[len(nodes):] = True
         active = np.ones(len(centres), dtype=bool) if ell == 0 else \
-            np.bincount(cn, np.abs(r_nodes[pn]) > prune * tolerance * peak, minlength=len(centres)) > 0
+            np.bincount(cn, off[pn], minlength=len(centres)) > 0
         if not np.any(active):
-            continue
+            break
         remap = np.cumsum(active) - 1
         keep = active[cn]
         pn, cn, kn = pn[keep], remap[cn[keep]], kn[keep]
@@ -299,30 +358,37 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
             pre = pre[_near(pre, centres, alpha)]
         r_pre = fitter.sample(pre) - evaluate_levels(d, out, pre)
         pp, cp, kp = _level_matrix(d, pre, centres, omp)
-        node_rows = np.unique(pn)
+        known_rows = np.unique(pn)
         pre_rows = np.unique(pp)
-        row_n = np.full(len(nodes), -1)
-        row_n[node_rows] = np.arange(len(node_rows))
+        row_n = np.full(len(known), -1)
+        row_n[known_rows] = np.arange(len(known_rows))
         row_p = np.full(len(pre), -1)
-        row_p[pre_rows] = len(node_rows) + np.arange(len(pre_rows))
-        wn = math.sqrt(node_weight)
+        row_p[pre_rows] = len(known_rows) + np.arange(len(pre_rows))
+        # Rows weigh relative errors where the intensity is low (κ·peak floor), so the
+        # flux constraint moves light where there is light, not into dark zones.
+        w_known = math.sqrt(node_weight) * peak / (np.abs(f_known) + relative_floor * peak)
+        w_pre = peak / (np.abs(fitter.sample(pre)) + relative_floor * peak)
         rows = np.concatenate([row_n[pn], row_p[pp]])
         cols = np.concatenate([cn, cp])
-        vals = np.concatenate([kn * wn, kp])
-        rhs = np.concatenate([r_nodes[node_rows] * wn, r_pre[pre_rows]])
+        vals = np.concatenate([kn * w_known[pn], kp * w_pre[pp]])
+        rhs = np.concatenate([r_known[known_rows] * w_known[known_rows], r_pre[pre_rows] * w_pre[pre_rows]])
         coef = _flux_coefficients(d, centres, alpha, omp)
         x = _constrained_lsq(rows, cols, vals, rhs, n, damp, coef=coef, target=fitter.flux_target - flux)
         lv = Level(alpha, omp, centres, x, coef)
         out.append(lv)
         flux += float(coef @ x)
-        r_nodes -= np.bincount(pn, x[cn] * kn, minlength=len(nodes))
+        measured = pn < len(nodes)
+        r_nodes -= np.bincount(pn[measured], x[cn[measured]] * kn[measured], minlength=len(nodes))
+        r_watch -= evaluate_levels(d, [lv], watch)
         err = float(np.max(np.abs(r_nodes))) / peak
+        clamp = float(np.maximum(r_watch - fitter.sample(watch), 0.0) @ watch_sr)
+        clamp /= max(fitter.flux_target, 1e-300)
         flux_err = flux / fitter.flux_target - 1.0 if fitter.flux_target > 0 else 0.0
         lv.stats = {"level": ell, "alpha_deg": math.degrees(alpha), "kernels": n,
-                    "max_error": err, "flux_error": flux_err}
+                    "max_error": err, "flux_error": flux_err, "clamp_flux": clamp}
         if progress:
             progress(lv.stats)
-        if err <= tolerance:
+        if err <= tolerance and clamp <= negative_flux:
             break
     return out
 
@@ -370,14 +436,15 @@ def fit_published(fitter, levels=5, delta_omega="lsq", alpha0_deg=90.0, toleranc
 
 
 def reconstruct(model, levels=None, tolerance=0.008, mode="kernel", method="lsq", delta_omega="lsq",
-                resolution=(512, 1024), progress=None, **options):
+                resolution="auto", progress=None, **options):
     """Reconstruct the photometric solid of a ``Photometry``.
 
     levels: maximum number of levels (default: 9 for ``lsq``, as many as the
         tolerance needs; 5 for ``published``).
     tolerance: stop once every measured direction is within this fraction of the peak.
     mode: ``"kernel"`` evaluates the kernel sum; ``"baked"`` evaluates a bilinear
-        table of it with ``resolution`` = (n_theta, n_phi) nodes.
+        table of it with ``resolution`` = (n_theta, n_phi) nodes, or ``"auto"``
+        (a step of a third of the finest kernel support).
     method: ``"lsq"`` or ``"published"``; delta_omega (published): ``"lsq"`` or ``"flux"``.
     """
     from .solid import Solid

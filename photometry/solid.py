@@ -14,7 +14,10 @@ from . import sphere
 
 
 def _is_drjit(x):
-    return type(x).__module__.startswith("drjit")
+    if isinstance(x, np.ndarray):
+        return False
+    import drjit as dr
+    return dr.is_array_v(x)
 
 
 def _backend_types(d):
@@ -210,7 +213,14 @@ class Solid:
         return total
 
     # -- baking --------------------------------------------------------------
-    def baked(self, resolution=(361, 721)):
+    def baked(self, resolution="auto"):
+        """A table of this solid; ``"auto"`` picks a step of a third of the finest support
+        (between 0.1° and 1°), else (n_theta, n_phi) nodes."""
+        if resolution == "auto":
+            finest = min((math.degrees(lv.alpha) for lv in self.levels), default=3.0)
+            step = min(max(finest / 3.0, 0.1), 1.0)
+            n_theta = int(math.ceil(180.0 / step)) + 1
+            resolution = (n_theta, 2 * n_theta - 1)
         return BakedSolid(self, resolution)
 
 
@@ -219,7 +229,7 @@ class BakedSolid:
 
     mode = "baked"
 
-    def __init__(self, solid, resolution=(361, 721)):
+    def __init__(self, solid, resolution):
         self.solid = solid
         self.model, self.domain, self.frame = solid.model, solid.domain, solid.frame
         self.method, self.levels = solid.method, solid.levels

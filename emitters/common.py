@@ -1,0 +1,111 @@
+"""What every photometric plugin shares: file loading with a cache, reconstruction
+settings from scene properties, and direction sampling from a baked solid."""
+
+import math
+import os
+import threading
+
+import numpy as np
+
+import photometry
+
+_CACHE = {}
+_LOCK = threading.Lock()
+RECONSTRUCTION_DEFAULTS = {"levels": None, "tolerance": 0.008, "mode": "baked", "method": "lsq"}
+
+
+def reconstruction_settings(props):
+    """Reconstruction settings from Mitsuba properties (levels, tolerance, mode, method, resolution)."""
+    out = dict(RECONSTRUCTION_DEFAULTS)
+    if props.has_property("levels"):
+        out["levels"] = int(props.get("levels"))
+    if props.has_property("tolerance"):
+        out["tolerance"] = float(props.get("tolerance"))
+    if props.has_property("mode"):
+        out["mode"] = str(props.get("mode"))
+    if props.has_property("method"):
+        out["method"] = str(props.get("method"))
+    if props.has_property("resolution"):
+        n = int(props.get("resolution"))
+        out["resolution"] = (n, 2 * n - 1)
+    return out
+
+
+def resolve(filename):
+    import mitsuba as mi
+    path = str(mi.file_resolver().resolve(filename))
+    if not os.path.isfile(path):
+        raise photometry.PhotometryError(f"luminaire file not found: {filename}", filename)
+    return path
+
+
+def load_solid(filename, tilt_deg=0.0, **settings):
+    """The reconstructed solid of a luminaire file, fitted once per file and settings."""
+    path = resolve(filename)
+    key = (path, os.path.getmtime(path), float(tilt_deg), tuple(sorted(settings.items())))
+    with _LOCK:
+        if key not in _CACHE:
+            model = photometry.load(path, tilt_deg=tilt_deg)
+            _CACHE[key] = model.reconstruct(**settings)
+        return _CACHE[key]
+
+
+class DirectionSampler:
+    """Importance sampling of directions ∝ candela, from a (θ, φ) node table.
+
+    Each table cell is chosen with probability ∝ (largest corner value) × (cell
+    solid angle), which bounds the bilinear intensity inside it, then a direction
+    uniform in solid angle within the cell; the pdf is exact and positive
+    wherever the intensity is.
+    """
+
+    def __init__(self, table, frame):
+        import mitsuba as mi
+        t = np.asarray(table, dtype=np.float64)
+        n_theta, n_phi = t.shape
+        self.n_theta, self.n_phi = n_theta - 1, n_phi - 1
+        self.dtheta, self.dphi = math.pi / self.n_theta, 2 * math.pi / self.n_phi
+        corner = np.maximum(np.maximum(t[:-1, :-1], t[1:, :-1]), np.maximum(t[:-1, 1:], t[1:, 1:]))
+        th = np.linspace(0.0, math.pi, n_theta)
+        self.cos_edges = np.cos(th)
+        omega = (self.cos_edges[:-1] - self.cos_edges[1:])[:, None] * self.dphi
+        # A defensive floor keeps the pdf positive where the table underestimates
+        # the solid (narrow kernels between nodes), so sampling stays unbiased.
+        density = corner + 1e-3 * max(float(corner.max()), 1e-30)
+        weights = (density * omega).ravel()
+        self.dist = mi.DiscreteDistribution(mi.Float(weights.astype(np.float32)))
+        self.cell_omega = mi.Float(np.repeat(omega, self.n_phi, axis=1).ravel().astype(np.float32))
+        self.cos_edges_dr = mi.Float(self.cos_edges.astype(np.float32))
+        self.frame = frame
+
+    def sample(self, sample2):
+        """Local unit direction and its pdf (per steradian)."""
+        import drjit as dr
+        import mitsuba as mi
+        index, u, pmf = self.dist.sample_reuse_pmf(sample2.x)
+        row = index // self.n_phi
+        col = index - row * self.n_phi
+        c0 = dr.gather(mi.Float, self.cos_edges_dr, row)
+        c1 = dr.gather(mi.Float, self.cos_edges_dr, row + 1)
+        cos_t = dr.lerp(c0, c1, sample2.y)
+        sin_t = dr.safe_sqrt(dr.fma(-cos_t, cos_t, 1.0))
+        phi = (mi.Float(col) + u) * self.dphi - math.pi
+        s, c = dr.sincos(phi)
+        canon = [sin_t * c, sin_t * s, cos_t]
+        F = self.frame
+        local = mi.Vector3f(*[sum(canon[j] * float(F[i][j]) for j in range(3) if F[i][j] != 0) for i in range(3)])
+        pdf = pmf / dr.gather(mi.Float, self.cell_omega, index)
+        return local, pdf
+
+    def pdf(self, local):
+        import drjit as dr
+        import mitsuba as mi
+        F = self.frame
+        comps = (local.x, local.y, local.z)
+        u = [sum(comps[k] * float(F[k][j]) for k in range(3) if F[k][j] != 0) for j in range(3)]
+        theta = dr.atan2(dr.sqrt(dr.fma(u[0], u[0], u[1] * u[1])), u[2])
+        phi = dr.atan2(u[1], u[0]) + math.pi
+        row = dr.clip(mi.UInt32(theta / self.dtheta), 0, self.n_theta - 1)
+        col = dr.clip(mi.UInt32(phi / self.dphi), 0, self.n_phi - 1)
+        index = row * self.n_phi + col
+        return self.dist.eval_pmf_normalized(index) / dr.gather(mi.Float, self.cell_omega, index)

@@ -1,0 +1,168 @@
+"""``photometric_point``: a point luminaire with a measured intensity distribution.
+
+Parameters
+----------
+filename : string, optional
+    IES LM-63 or EULUMDAT file (resolved like every Mitsuba file parameter).
+    Without it the emitter is an isotropic point of ``intensity`` candela.
+intensity : float | rgb | spectrum, default 1
+    Colour / spectral multiplier of the file's candela (candela itself when
+    there is no file).
+scale : float, default 1
+    Overall multiplier (differentiable).
+tilt_deg : float, default 0
+    Lamp tilt for the file's TILT table.
+levels, tolerance, mode, method, resolution
+    Reconstruction settings (see ``photometry.reconstruct``); ``mode`` is
+    ``"baked"`` (default: one texture lookup per sample) or ``"kernel"``.
+to_world : transform
+    Placement. Local frame: the luminaire's nadir (γ = 0) is +Z, so
+    ``<lookat origin="luminaire" target="floor point"/>`` aims it; C = 0° is +X
+    and C grows counterclockwise seen from above (LM-63), so C = 90° is −Y.
+
+Units: intensity in candela; a diffuse surface of albedo ρ then has radiance
+ρE/π in cd/m² with E in lux.
+"""
+
+import math
+
+
+def define(mi, dr):
+    from .common import DirectionSampler, load_solid, reconstruction_settings
+
+    Wavelength = type(dr.zeros(mi.SurfaceInteraction3f).wavelengths)
+    n_wavelengths = dr.size_v(Wavelength)
+
+    def _shifted(sample):
+        """One sample spread over the wavelength channels (Mitsuba's math::sample_shifted)."""
+        if n_wavelengths <= 0:
+            return dr.zeros(Wavelength)
+        return Wavelength(*[dr.fmod(sample + i / n_wavelengths, 1.0) for i in range(n_wavelengths)])
+
+    class PhotometricPoint(mi.Emitter):
+        def __init__(self, props):
+            super().__init__(props)
+            self.m_flags = mi.EmitterFlags.DeltaPosition
+            self.intensity = props.get_emissive_texture("intensity", 1.0)
+            self.scale = mi.Float(props.get("scale", 1.0))
+            self.filename = props.get("filename", "")
+            tilt = float(props.get("tilt_deg", 0.0))
+            if self.filename:
+                self.solid = load_solid(self.filename, tilt_deg=tilt, **reconstruction_settings(props))
+                table = getattr(self.solid, "table", None)
+                if table is None:
+                    table = self.solid.baked((181, 361)).table
+                self.sampler = DirectionSampler(table, self.solid.frame)
+            else:
+                self.solid = self.sampler = None
+            dr.make_opaque(self.scale)
+
+        # -- helpers -----------------------------------------------------------
+        def _position(self):
+            return self.world_transform().translation()
+
+        def _candela(self, local_dir):
+            """Candela towards a unit local direction (1 for the isotropic point)."""
+            if self.solid is None:
+                return mi.Float(1.0)
+            return self.solid.evaluate(local_dir)
+
+        def _spectrum(self, si, active):
+            return self.intensity.eval(si, active) * self.scale
+
+        # -- sampling ------------------------------------------------------------
+        def sample_direction(self, it, sample, active=True):
+            p = self._position()
+            d = mi.Vector3f(p - it.p)
+            dist2 = dr.squared_norm(d)
+            dist = dr.sqrt(dist2)
+            inv_dist = dr.rcp(dist)
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = p
+            ds.n = mi.Normal3f(0.0)
+            ds.uv = mi.Point2f(0.0)
+            ds.time = it.time
+            ds.pdf = mi.Float(1.0)
+            ds.delta = mi.Bool(True)
+            ds.emitter = mi.EmitterPtr(self)
+            ds.d = d * inv_dist
+            ds.dist = dist
+            local = dr.normalize(self.world_transform().inverse() @ (-ds.d))
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.wavelengths = it.wavelengths
+            value = self._spectrum(si, active) * self._candela(local) * inv_dist * inv_dist
+            active &= dist2 > 0
+            return ds, dr.select(active, value, 0.0)
+
+        def pdf_direction(self, it, ds, active=True):
+            return mi.Float(0.0)
+
+        def eval_direction(self, it, ds, active=True):
+            local = dr.normalize(self.world_transform().inverse() @ (-ds.d))
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.wavelengths = it.wavelengths
+            inv_dist = dr.rcp(ds.dist)
+            value = self._spectrum(si, active) * self._candela(local) * inv_dist * inv_dist
+            return dr.select(active & (ds.dist > 0), value, 0.0)
+
+        def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            wavelengths, weight = self.intensity.sample_spectrum(si, _shifted(wavelength_sample), active)
+            weight = weight * self.scale
+            if self.sampler is None:
+                local = mi.warp.square_to_uniform_sphere(direction_sample)
+                inv_pdf = mi.Float(4.0 * math.pi)
+                candela = mi.Float(1.0)
+            else:
+                local, pdf = self.sampler.sample(direction_sample)
+                candela = self._candela(local)
+                inv_pdf = dr.select(pdf > 0, dr.rcp(pdf), 0.0)
+            d = dr.normalize(self.world_transform() @ local)
+            ray = mi.Ray3f(self._position(), d, time, wavelengths)
+            return ray, dr.select(active, weight * candela * inv_pdf, 0.0)
+
+        def sample_position(self, time, sample, active=True):
+            ps = dr.zeros(mi.PositionSample3f)
+            ps.p = self._position()
+            ps.n = mi.Normal3f(0.0)
+            ps.uv = mi.Point2f(0.5)
+            ps.time = time
+            ps.pdf = mi.Float(1.0)
+            ps.delta = mi.Bool(True)
+            return ps, mi.Float(1.0)
+
+        def pdf_position(self, ps, active=True):
+            return mi.Float(0.0)
+
+        def eval(self, si, active=True):
+            return mi.Spectrum(0.0)
+
+        def sample_wavelengths(self, si, sample, active=True):
+            """Wavelengths and the intensity towards world-space ``si.wi`` (ptracer's
+            connection to the sensor); isotropic weight where ``si.wi`` is zero."""
+            wavelengths, weight = self.intensity.sample_spectrum(si, _shifted(sample), active)
+            if self.solid is not None:
+                wi = self.world_transform().inverse() @ si.wi
+                norm2 = dr.squared_norm(wi)
+                candela = self._candela(wi * dr.rsqrt(dr.maximum(norm2, 1e-30)))
+                weight = weight * dr.select(norm2 > 0, candela, 1.0)
+            return wavelengths, weight * self.scale
+
+        def bbox(self):
+            p = self.world_transform().translation()
+            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(dr.slice(p.x), dr.slice(p.y), dr.slice(p.z)))
+
+        # -- parameters ----------------------------------------------------------
+        def traverse(self, callback):
+            callback.put("scale", self.scale, mi.ParamFlags.Differentiable)
+            callback.put("intensity", self.intensity, mi.ParamFlags.Differentiable)
+
+        def parameters_changed(self, keys):
+            dr.make_opaque(self.scale)
+
+        def to_string(self):
+            source = self.filename or "isotropic"
+            mode = getattr(self.solid, "mode", "-")
+            return f"PhotometricPoint[filename=\"{source}\", mode={mode}, scale={self.scale}]"
+
+    return PhotometricPoint
