@@ -2,6 +2,8 @@
 
 import argparse
 import json
+
+import numpy as np
 import sys
 import warnings
 
@@ -42,7 +44,81 @@ def build_parser():
     return parser
 
 
-_EXTRA = []
+def _render(args):
+    import os
+    import time
+    import mitsuba as mi
+    mi.set_variant(args.variant)
+    import emitters
+    emitters.register()
+    params = {}
+    for item in args.define or []:
+        if "=" not in item:
+            raise ValueError(f"-D expects key=value, got {item!r}")
+        key, value = item.split("=", 1)
+        params[key] = value
+    if not os.path.isfile(args.scene):
+        raise OSError(2, "No such file or directory", args.scene)
+    try:
+        scene = mi.load_file(args.scene, **params)
+    except Exception as e:  # Mitsuba wraps plugin errors: keep the first, clearest line
+        raise SceneError(f"{args.scene}: {_first_line(e)}") from None
+    import drjit as dr
+    mi.set_log_level(mi.LogLevel.Info)      # Mitsuba's own progress bar
+    start = time.perf_counter()
+    image = mi.render(scene, spp=args.spp, seed=args.seed)
+    dr.eval(image)
+    dr.sync_thread()
+    elapsed = time.perf_counter() - start
+    mi.set_log_level(mi.LogLevel.Warn)
+    out = args.output or os.path.splitext(os.path.basename(args.scene))[0] + ".exr"
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    mi.Bitmap(image).write(out)
+    png = os.path.splitext(out)[0] + ".png"
+    write_preview(png, np.array(image), args.exposure)
+    print(f"rendered {args.scene} ({args.variant}, {args.spp} spp) in {elapsed:.2f} s -> {out}, {png}")
+    return 0
+
+
+def exposure_scale(image, exposure=None):
+    """2^EV, or (None) the scale that puts the 99th-percentile luminance at 0.9."""
+    if exposure is not None:
+        return 2.0 ** exposure
+    luma = np.asarray(image)[..., :3] @ np.array([0.2126, 0.7152, 0.0722])
+    p99 = float(np.percentile(luma, 99)) if luma.size else 0.0
+    return 0.9 / p99 if p99 > 0 else 1.0
+
+
+def write_preview(path, image, exposure=None, scale=None):
+    """An sRGB 8-bit PNG of a linear image."""
+    import mitsuba as mi
+    k = exposure_scale(image, exposure) if scale is None else scale
+    mi.util.write_bitmap(path, np.ascontiguousarray(np.asarray(image)[..., :3] * k, dtype=np.float32))
+
+
+class SceneError(RuntimeError):
+    pass
+
+
+def _first_line(e):
+    text = str(e).strip().splitlines()
+    useful = [t for t in text if "PhotometryError" in t or "not found" in t or "rror" in t]
+    return (useful[-1] if useful else (text[-1] if text else type(e).__name__)).strip()
+
+
+def _render_parser(sub):
+    p = sub.add_parser("render", help="render a Mitsuba scene with this project's plugins")
+    p.add_argument("scene")
+    p.add_argument("-o", "--output", help="output EXR (a PNG preview is written beside it)")
+    p.add_argument("--spp", type=int, default=64)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--variant", default="llvm_ad_rgb")
+    p.add_argument("--exposure", type=float, default=None, help="preview exposure in EV (default: auto)")
+    p.add_argument("-D", dest="define", action="append", metavar="KEY=VALUE", help="scene parameter")
+    p.set_defaults(run=_render)
+
+
+_EXTRA = [_render_parser]
 
 
 def main(argv=None):
@@ -50,7 +126,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     try:
         return args.run(args)
-    except (photometry.PhotometryError, OSError) as e:
+    except (photometry.PhotometryError, OSError, ValueError, SceneError) as e:
         print(f"photometric: error: {e}", file=sys.stderr)
         return 2
     except photometry.llvm.LLVMError as e:

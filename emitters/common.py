@@ -17,15 +17,15 @@ RECONSTRUCTION_DEFAULTS = {"levels": None, "tolerance": 0.008, "mode": "baked", 
 def reconstruction_settings(props):
     """Reconstruction settings from Mitsuba properties (levels, tolerance, mode, method, resolution)."""
     out = dict(RECONSTRUCTION_DEFAULTS)
-    if props.has_property("levels"):
+    if "levels" in props:
         out["levels"] = int(props.get("levels"))
-    if props.has_property("tolerance"):
+    if "tolerance" in props:
         out["tolerance"] = float(props.get("tolerance"))
-    if props.has_property("mode"):
+    if "mode" in props:
         out["mode"] = str(props.get("mode"))
-    if props.has_property("method"):
+    if "method" in props:
         out["method"] = str(props.get("method"))
-    if props.has_property("resolution"):
+    if "resolution" in props:
         n = int(props.get("resolution"))
         out["resolution"] = (n, 2 * n - 1)
     return out

@@ -205,7 +205,7 @@ class _NormalEquations:
     def rmatvec(self, b):
         return np.bincount(self.cols, self.vals * b[self.rows], minlength=self.n)
 
-    def solve(self, y, iters=300, tol=1e-7):
+    def solve(self, y, iters=150, tol=1e-6):
         x = np.zeros(self.n)
         r = y.copy()
         z = r / self.diag
@@ -308,8 +308,17 @@ def _near(points, centres, alpha):
     return np.isin(key(cp), keys)
 
 
+def _thin(points, spacing):
+    """Indices of a subset with at most one point per cell of size `spacing` (radians)."""
+    h = max(spacing, 1e-9)
+    cells = np.floor((points + 1.0) / h).astype(np.int64)
+    _, first = np.unique(cells, axis=0, return_index=True)
+    return np.sort(first)
+
+
 def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=10.0,
-            prune=0.5, damp=1e-3, negative_flux=0.001, relative_floor=0.05, progress=None):
+            prune=0.5, damp=1e-3, negative_flux=0.001, relative_floor=0.05, prune_weight=1e-3,
+            progress=None):
     """Per-kernel least squares, level by level (see the module docstring).
 
     Besides the measured directions, a 1° watch lattice tracks where the kernel
@@ -358,7 +367,13 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
             pre = pre[_near(pre, centres, alpha)]
         r_pre = fitter.sample(pre) - evaluate_levels(d, out, pre)
         pp, cp, kp = _level_matrix(d, pre, centres, omp)
-        known_rows = np.unique(pn)
+        # Measured directions far denser than the level's kernels add cost, not
+        # information: its rows use at most one per cell of a quarter of the spacing.
+        rows_ok = np.zeros(len(known), dtype=bool)
+        rows_ok[_thin(known, alpha / 8.0)] = True
+        keep = rows_ok[pn]
+        pn_fit, cn_fit, kn_fit = pn[keep], cn[keep], kn[keep]
+        known_rows = np.unique(pn_fit)
         pre_rows = np.unique(pp)
         row_n = np.full(len(known), -1)
         row_n[known_rows] = np.arange(len(known_rows))
@@ -368,19 +383,34 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         # flux constraint moves light where there is light, not into dark zones.
         w_known = math.sqrt(node_weight) * peak / (np.abs(f_known) + relative_floor * peak)
         w_pre = peak / (np.abs(fitter.sample(pre)) + relative_floor * peak)
-        rows = np.concatenate([row_n[pn], row_p[pp]])
-        cols = np.concatenate([cn, cp])
-        vals = np.concatenate([kn * w_known[pn], kp * w_pre[pp]])
+        rows = np.concatenate([row_n[pn_fit], row_p[pp]])
+        cols = np.concatenate([cn_fit, cp])
+        vals = np.concatenate([kn_fit * w_known[pn_fit], kp * w_pre[pp]])
         rhs = np.concatenate([r_known[known_rows] * w_known[known_rows], r_pre[pre_rows] * w_pre[pre_rows]])
         coef = _flux_coefficients(d, centres, alpha, omp)
         x = _constrained_lsq(rows, cols, vals, rhs, n, damp, coef=coef, target=fitter.flux_target - flux)
+        # Kernels that carry almost nothing are dropped and the rest refitted (memory).
+        small = np.abs(x) < prune_weight * peak
+        if ell > 0 and np.any(small) and not np.all(small):
+            big = ~small
+            remap = np.cumsum(big) - 1
+            sel = big[cols]
+            x_big = _constrained_lsq(rows[sel], remap[cols[sel]], vals[sel], rhs, int(big.sum()), damp,
+                                     coef=coef[big], target=fitter.flux_target - flux)
+            centres, coef, n = centres[big], coef[big], int(big.sum())
+            sel = big[cn]
+            pn, cn, kn = pn[sel], remap[cn[sel]], kn[sel]
+            x = x_big
         lv = Level(alpha, omp, centres, x, coef)
+        measured = pn < len(nodes)
+        r_new = r_nodes - np.bincount(pn[measured], x[cn[measured]] * kn[measured], minlength=len(nodes))
+        err = float(np.max(np.abs(r_new))) / peak
+        if out and err > tolerance >= out[-1].stats["max_error"]:
+            break            # a level that undoes the accuracy reached is not kept
         out.append(lv)
         flux += float(coef @ x)
-        measured = pn < len(nodes)
-        r_nodes -= np.bincount(pn[measured], x[cn[measured]] * kn[measured], minlength=len(nodes))
+        r_nodes = r_new
         r_watch -= evaluate_levels(d, [lv], watch)
-        err = float(np.max(np.abs(r_nodes))) / peak
         clamp = float(np.maximum(r_watch - fitter.sample(watch), 0.0) @ watch_sr)
         clamp /= max(fitter.flux_target, 1e-300)
         flux_err = flux / fitter.flux_target - 1.0 if fitter.flux_target > 0 else 0.0
@@ -390,7 +420,29 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
             progress(lv.stats)
         if err <= tolerance and clamp <= negative_flux:
             break
+    _compensate_clamping(fitter, out, r_nodes, r_watch, watch, watch_sr, tolerance)
     return out
+
+
+def _compensate_clamping(fitter, levels, r_nodes, r_watch, watch, watch_sr, tolerance):
+    """Evaluation clamps the kernel sum at zero, which adds the flux of its negative
+    dips. Where dips remain, scale every weight by Φ/(Φ + dips) so the clamped solid
+    carries the zonal flux, if the measured directions stay within 1.2 × tolerance."""
+    if not levels or fitter.flux_target <= 0:
+        return
+    peak = fitter.peak
+    values = fitter.sample(watch) - r_watch
+    dips = float(np.maximum(-values, 0.0) @ watch_sr)
+    kappa = fitter.flux_target / (fitter.flux_target + dips)
+    fitted = fitter.node_values - r_nodes
+    err = float(np.max(np.abs(kappa * fitted - fitter.node_values))) / peak
+    if dips > 0 and err <= 1.2 * tolerance:
+        for lv in levels:
+            lv.weight = lv.weight * kappa
+        levels[-1].stats["clamp_compensation"] = kappa
+        levels[-1].stats["max_error"] = err
+        dips *= kappa
+    levels[-1].stats["clamp_flux_lm"] = dips
 
 
 def fit_published(fitter, levels=5, delta_omega="lsq", alpha0_deg=90.0, tolerance=0.0, progress=None):

@@ -107,8 +107,11 @@ class Solid:
         return self.evaluate_canonical(d @ self.frame)
 
     def flux(self):
-        """Luminous flux (lm) of the kernel sum over the measured range."""
-        return float(sum(lv.flux_coef @ lv.weight for lv in self.levels))
+        """Luminous flux (lm) of the solid: the kernel sum over the measured range
+        (exact) plus what clamping its negative dips at zero adds (estimated on the
+        fit's 1° watch lattice)."""
+        raw = float(sum(lv.flux_coef @ lv.weight for lv in self.levels))
+        return raw + (self.levels[-1].stats.get("clamp_flux_lm", 0.0) if self.levels else 0.0)
 
     @property
     def kernels(self):
@@ -134,7 +137,8 @@ class Solid:
     # -- Dr.Jit --------------------------------------------------------------
     def _stacks(self):
         if not hasattr(self, "_stack_cache"):
-            self._stack_cache = [_Stack(self.domain, lv) for lv in self.levels if len(lv.weight)]
+            stacks = [_Stack(self.domain, lv) for lv in self.levels if len(lv.weight)]
+            self._stack_cache = [st for st in stacks if len(st.weight) and len(st.lists)]
         return self._stack_cache
 
     def _device_buffers(self, Float, UInt32):
