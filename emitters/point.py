@@ -26,6 +26,8 @@ Units: intensity in candela; a diffuse surface of albedo ρ then has radiance
 
 import math
 
+import numpy as np
+
 
 def define(mi, dr):
     from .common import DirectionSampler, load_solid, reconstruction_settings
@@ -56,10 +58,25 @@ def define(mi, dr):
             else:
                 self.solid = self.sampler = None
             dr.make_opaque(self.scale)
+            self._cache_frame()
+
+        def _cache_frame(self):
+            """World → luminaire frame for directions, computed once (not per sample)."""
+            m = np.array(self.world_transform().matrix, dtype=np.float64).reshape(4, 4)
+            self.position = mi.Point3f(*[float(x) for x in m[:3, 3]])
+            self.to_local = np.linalg.inv(m[:3, :3])
+            dr.make_opaque(self.position)
+
+        def _local(self, w):
+            """Local direction (not normalised: the solids do that if they need it) of a
+            world direction; exact for non-uniform scales."""
+            r = self.to_local
+            return mi.Vector3f(*[dr.fma(w.x, float(r[i, 0]), dr.fma(w.y, float(r[i, 1]), w.z * float(r[i, 2])))
+                                 for i in range(3)])
 
         # -- helpers -----------------------------------------------------------
         def _position(self):
-            return self.world_transform().translation()
+            return self.position
 
         def _candela(self, local_dir):
             """Candela towards a unit local direction (1 for the isotropic point)."""
@@ -87,7 +104,7 @@ def define(mi, dr):
             ds.emitter = mi.EmitterPtr(self)
             ds.d = d * inv_dist
             ds.dist = dist
-            local = dr.normalize(self.world_transform().inverse() @ (-ds.d))
+            local = self._local(-ds.d)
             si = dr.zeros(mi.SurfaceInteraction3f)
             si.wavelengths = it.wavelengths
             value = self._spectrum(si, active) * self._candela(local) * inv_dist * inv_dist
@@ -98,7 +115,7 @@ def define(mi, dr):
             return mi.Float(0.0)
 
         def eval_direction(self, it, ds, active=True):
-            local = dr.normalize(self.world_transform().inverse() @ (-ds.d))
+            local = self._local(-ds.d)
             si = dr.zeros(mi.SurfaceInteraction3f)
             si.wavelengths = it.wavelengths
             inv_dist = dr.rcp(ds.dist)
@@ -142,15 +159,14 @@ def define(mi, dr):
             connection to the sensor); isotropic weight where ``si.wi`` is zero."""
             wavelengths, weight = self.intensity.sample_spectrum(si, _shifted(sample), active)
             if self.solid is not None:
-                wi = self.world_transform().inverse() @ si.wi
-                norm2 = dr.squared_norm(wi)
-                candela = self._candela(wi * dr.rsqrt(dr.maximum(norm2, 1e-30)))
+                norm2 = dr.squared_norm(si.wi)
+                candela = self._candela(self._local(si.wi))
                 weight = weight * dr.select(norm2 > 0, candela, 1.0)
             return wavelengths, weight * self.scale
 
         def bbox(self):
-            p = self.world_transform().translation()
-            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(dr.slice(p.x), dr.slice(p.y), dr.slice(p.z)))
+            m = np.array(self.world_transform().matrix, dtype=np.float64).reshape(4, 4)
+            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(*[float(x) for x in m[:3, 3]]))
 
         # -- parameters ----------------------------------------------------------
         def traverse(self, callback):

@@ -180,6 +180,7 @@ class Solid:
     def evaluate_drjit(self, d, active=True):
         import drjit as dr
         Float, UInt32, *_ = _backend_types(d)
+        d = dr.normalize(d)
         u = self._to_canonical_drjit(d)
         covered = self._covered_drjit(dr, u, Float)
         f = self._fold_drjit(dr, u, Float)
@@ -290,12 +291,17 @@ class BakedSolid:
             data = TensorXf(self.table.astype(np.float32).reshape(self.n_theta, self.n_phi, 1))
             self._device[Float] = Texture2f(data, filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
         tex = self._device[Float]
+        # Angles do not need a unit vector: d may have any length.
         u = self.solid._to_canonical_drjit(d)
-        covered = self.solid._covered_drjit(dr, u, Float)
         theta = dr.atan2(dr.sqrt(dr.fma(u[0], u[0], u[1] * u[1])), u[2])
         phi = dr.atan2(u[1], u[0])
         # Texel centres sit at (i + 0.5)/N: node i of the table is texel i.
-        x = ((phi + math.pi) * ((self.n_phi - 1) / (2 * math.pi)) + 0.5) * (1.0 / self.n_phi)
-        y = (theta * ((self.n_theta - 1) / math.pi) + 0.5) * (1.0 / self.n_theta)
-        value = tex.eval(Array2f(x, y), covered)[0]
-        return dr.select(covered, value, 0.0)
+        x = dr.fma(phi, (self.n_phi - 1) / (2 * math.pi * self.n_phi), (0.5 * (self.n_phi - 1) + 0.5) / self.n_phi)
+        y = dr.fma(theta, (self.n_theta - 1) / (math.pi * self.n_theta), 0.5 / self.n_theta)
+        dom = self.domain
+        if dom.full_azimuth and dom.theta0 <= 0.0 and dom.theta1 >= math.pi:
+            return tex.eval(Array2f(x, y))[0]          # the whole sphere is measured: no range test
+        covered = (theta >= dom.theta0 - 1e-6) & (theta <= dom.theta1 + 1e-6)
+        if not dom.full_azimuth:
+            covered &= (phi >= dom.phi0 - 1e-6) & (phi <= dom.phi1 + 1e-6)
+        return dr.select(covered, tex.eval(Array2f(x, y), covered)[0], 0.0)

@@ -169,3 +169,29 @@ def test_no_nan_at_the_light_grazing_and_in_the_dark_zone():
         assert np.all(img >= 0)
     img = render(floor_scene(light_dict(f, to_world), res=33), spp=4)[..., :3] @ LUMA
     assert img[:, :16].max() == 0.0 or img[:, 17:].max() == 0.0   # the side behind the spot stays dark
+
+
+def test_register_is_idempotent_and_per_variant():
+    a = emitters.register()
+    assert emitters.register() is a
+    mi.set_variant("llvm_ad_spectral")
+    b = emitters.register()
+    assert b is not a and b["photometric_point"] is not a["photometric_point"]
+    mi.set_variant("llvm_ad_rgb")
+    assert emitters.register() is a
+
+
+def test_cli_render_writes_exr_and_png(tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / "r.exr"
+    r = subprocess.run([sys.executable, "-m", "emitters.cli", "render", os.path.join(SCENES, "point_photometric.xml"),
+                        "-o", str(out), "--spp", "2", "-D", "res=32"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    img = np.array(mi.Bitmap(str(out)))
+    assert img.shape[:2] == (32, 32) and np.all(np.isfinite(img)) and img.max() > 0
+    assert (tmp_path / "r.png").exists()
+    bad = tmp_path / "bad.xml"
+    bad.write_text(open(os.path.join(SCENES, "point_photometric.xml")).read().replace("wallwasher.ies", "missing.ies"))
+    r = subprocess.run([sys.executable, "-m", "emitters.cli", "render", str(bad)], capture_output=True, text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "luminaire file not found" in r.stderr
