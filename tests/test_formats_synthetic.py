@@ -310,3 +310,28 @@ def test_cli_info_json_bundled(tmp_path):
     assert info["lumens_integrated"] == pytest.approx(2 * np.pi * 2000 / 41, rel=2e-3)
     assert info["beam_angle_deg"] == pytest.approx(2 * np.degrees(np.arccos(0.5 ** (1 / 40))), abs=0.1)
     assert info["max_candela"] == 2000 and info["lumens_rated"] is None
+
+
+def test_type_a_is_type_b_turned_about_the_beam_axis(tmp_path):
+    # Type A (photometric type 3): H 0..90 mirrored to -90..90, V -90..90.
+    v = "-90 -45 0 45 90"
+    values = " ".join(["1 2 3 2 1", "4 5 6 5 4", "7 8 9 8 7"])
+    text = ies_text(header="1 -1 1 5 3 3 2 0 0 0\n1 1 10", angles=f"{v}\n0 45 90", values=values)
+    with pytest.warns(PhotometryWarning, match="disagree at the pole"):   # H = ±90° is one direction
+        m = load_text(tmp_path, text)
+    assert m.photometric_type == "A" and m.symmetry == "lateral"
+    np.testing.assert_allclose(m.canonical_to_local(*m.file_to_canonical(0.0, 0.0)), [0, 0, 1], atol=1e-12)
+    np.testing.assert_allclose(m.canonical_to_local(*m.file_to_canonical(90.0, 0.0)), [1, 0, 0], atol=1e-12)
+    np.testing.assert_allclose(m.canonical_to_local(*m.file_to_canonical(0.0, 90.0)), [0, -1, 0], atol=1e-12)
+    assert m.candela_at(45.0, 0.0) == pytest.approx(6.0) and m.candela_at(-45.0, 0.0) == pytest.approx(6.0)
+    assert m.candela_at(45.0, 45.0) == pytest.approx(5.0)
+    assert m.candela_at(90.0, 45.0) == pytest.approx(7.8)          # the pole: mean of 7 8 9 8 7
+    # Zonal flux on the canonical grid equals the closed form Σ I ΔV (sin H⁺ − sin H⁻).
+    h_b = np.radians([-90, -67.5, -22.5, 22.5, 67.5, 90])
+    v_b = np.radians([-90, -67.5, -22.5, 22.5, 67.5, 90])
+    grid = np.array([[1, 2, 3, 2, 1], [4, 5, 6, 5, 4], [7, 8, 9, 8, 7]], float)
+    full = np.concatenate([grid[::-1][:-1], grid])                     # H = -90..90
+    full[0] = full[-1] = 7.8
+    expected = sum(full[i, j] * (v_b[j + 1] - v_b[j]) * (np.sin(h_b[i + 1]) - np.sin(h_b[i]))
+                   for i in range(5) for j in range(5))
+    assert m.flux() == pytest.approx(expected, rel=1e-12)
