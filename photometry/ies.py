@@ -8,7 +8,7 @@ import numpy as np
 from .errors import PhotometryError, warn
 from .grid import check_candela, consistent_poles, expand_type_ab, expand_type_c
 from .model import LuminousOpening, Photometry
-from .tokens import MAX_VALUES, TokenStream, decode, split_lines
+from .tokens import MAX_VALUES, TokenStream, decode, split_lines, text_lines
 
 FEET = 0.3048
 _TYPES = {1: "C", 2: "B", 3: "A"}
@@ -86,12 +86,7 @@ def _tilt_factor(tilt, tilt_deg, warnings, path):
 def read_ies(path, data=None, tilt_deg=0.0):
     """Read an IES LM-63 file into a ``Photometry``."""
     path = str(path)
-    raw = open(path, "rb").read() if data is None else data
-    if not raw.strip():
-        raise PhotometryError("empty file: expected an IES LM-63 header", path, 1)
-    if b"\x00" in raw[:4096]:
-        raise PhotometryError("binary data: expected an IES LM-63 text file", path, 1)
-    lines = split_lines(decode(raw))
+    lines = text_lines(path, data, "an IES LM-63")
     warnings = []
     version = _version(lines[0])
     start = 0 if version == "LM-63-1986" else 1

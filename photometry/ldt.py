@@ -7,7 +7,7 @@ import numpy as np
 from .errors import PhotometryError, warn
 from .grid import check_angles, check_candela, consistent_poles, expand_type_c
 from .model import LuminousOpening, Photometry
-from .tokens import MAX_VALUES, TokenStream, decode, split_lines
+from .tokens import MAX_VALUES, TokenStream, text_lines
 
 _SYMMETRY = {0: "none", 1: "rotational", 2: "bilateral_0_180", 3: "bilateral_90_270", 4: "quadrant"}
 _DECIMAL_COMMA = re.compile(r"(?<=\d),(?=\d)")
@@ -106,12 +106,7 @@ def _lamp_sets(header, count, path):
 def read_ldt(path, data=None, tilt_deg=0.0):
     """Read a EULUMDAT file into a ``Photometry`` (intensities from the first lamp set)."""
     path = str(path)
-    raw = open(path, "rb").read() if data is None else data
-    if not raw.strip():
-        raise PhotometryError("empty file: expected a EULUMDAT header", path, 1)
-    if b"\x00" in raw[:4096]:
-        raise PhotometryError("binary data: expected a EULUMDAT text file", path, 1)
-    lines = split_lines(decode(raw))
+    lines = text_lines(path, data, "a EULUMDAT")
     warnings = []
     h = _Lines(lines, path)
     company = h.text()

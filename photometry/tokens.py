@@ -29,6 +29,17 @@ def decode(raw):
     return raw.decode("latin-1")
 
 
+def text_lines(path, data, kind):
+    """The lines of a photometric text file (`data` as bytes, or read from `path`);
+    empty or binary input is a PhotometryError naming what was expected."""
+    raw = open(path, "rb").read() if data is None else data
+    if not raw.strip():
+        raise PhotometryError(f"empty file: expected {kind} header", path, 1)
+    if b"\x00" in raw[:4096]:
+        raise PhotometryError(f"binary data: expected {kind} text file", path, 1)
+    return split_lines(decode(raw))
+
+
 class TokenStream:
     """Numbers read across lines, each remembering the line it came from."""
 

@@ -32,7 +32,6 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--out", default="out/frame.png")
     args = ap.parse_args()
-    import drjit as dr  # noqa: F401
     import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
     import emitters

@@ -9,7 +9,6 @@ import pytest
 
 import emitters
 import mitsuba as mi
-import drjit as dr
 from conftest import SCENES, needs_real, real_path
 
 mi.set_variant("llvm_ad_rgb")

@@ -3,7 +3,6 @@
 import functools
 import math
 
-import drjit as dr
 import numpy as np
 import pytest
 from drjit.llvm.ad import Array3f
