@@ -177,12 +177,12 @@ class Solid:
             u[axis] = dr.abs(u[axis]) if sign > 0 else -dr.abs(u[axis])
         return u
 
-    def evaluate_drjit(self, d, active=True):
+    def evaluate_drjit(self, d, active=True, force_covered=False):
         import drjit as dr
         Float, UInt32, *_ = _backend_types(d)
         d = dr.normalize(d)
         u = self._to_canonical_drjit(d)
-        covered = self._covered_drjit(dr, u, Float)
+        covered = dr.full(dr.mask_t(Float), True, dr.width(d)) if force_covered else self._covered_drjit(dr, u, Float)
         f = self._fold_drjit(dr, u, Float)
         theta = dr.atan2(dr.sqrt(dr.fma(f[0], f[0], f[1] * f[1])), f[2])
         phi = dr.atan2(f[1], f[0]) + math.pi
@@ -223,10 +223,27 @@ class Solid:
         (between 0.1° and 1°), else (n_theta, n_phi) nodes."""
         if resolution == "auto":
             finest = min((math.degrees(lv.alpha) for lv in self.levels), default=3.0)
-            step = min(max(finest / 3.0, 0.1), 1.0)
+            step = min(max(finest / 3.0, 0.25), 1.0)
             n_theta = int(math.ceil(180.0 / step)) + 1
             resolution = (n_theta, 2 * n_theta - 1)
         return BakedSolid(self, resolution)
+
+
+def _bake_values(solid, u):
+    """The clamped kernel sum at canonical directions u (inside the measured range), evaluated
+    with Dr.Jit (float32, the table's precision) on whichever backend is available."""
+    try:
+        from drjit.auto.ad import Array3f
+    except ImportError:  # pragma: no cover - Dr.Jit without the auto module
+        return np.maximum(solid.kernel_sum(solid.domain.fold(u)), 0.0)
+    d = (u @ solid.frame.T).astype(np.float32)
+    out = np.empty(len(d))
+    for start in range(0, len(d), 1 << 20):
+        chunk = d[start:start + (1 << 20)]
+        # Nodes sit on the range's edge or inside it; evaluate them as covered.
+        out[start:start + len(chunk)] = np.array(solid.evaluate_drjit(Array3f(chunk[:, 0], chunk[:, 1], chunk[:, 2]),
+                                                                       force_covered=True))
+    return out
 
 
 class BakedSolid:
@@ -250,7 +267,7 @@ class BakedSolid:
         Tc = np.clip(T, dom.theta0, dom.theta1)
         Pc = P if dom.full_azimuth else np.clip(P, dom.phi0, dom.phi1)
         u = sphere.unit(Tc, Pc).reshape(-1, 3)
-        table = np.maximum(solid.kernel_sum(dom.fold(u)), 0.0).reshape(self.n_theta, self.n_phi)
+        table = _bake_values(solid, u).reshape(self.n_theta, self.n_phi)
         self.table = table
         self.fit_time = solid.fit_time
         self._device = {}

@@ -28,7 +28,7 @@ def batwing():
     gamma = np.arange(0.0, 90.5, 2.5)
     c = np.arange(0.0, 180.5, 15.0)
     g, cc = np.radians(gamma)[None, :], np.radians(c)[:, None]
-    lobe = np.exp(-((g - np.radians(42.0)) / np.radians(17.0)) ** 2)
+    lobe = np.exp(-((g - np.radians(42.0)) / np.radians(17.0)) ** 2) * (np.sin(g) / np.sin(np.radians(42.0))) ** 2
     cd = 300.0 * np.cos(g) + 900.0 * lobe * (0.35 + 0.65 * np.sin(cc) ** 2)
     cd = np.where(g <= np.radians(89.9), cd, 0.0)
     return gamma, c, cd, {"LUMINAIRE": "Analytic batwing, bilateral 0-180"}

@@ -194,3 +194,17 @@ def test_cli_render_writes_exr_and_png(tmp_path):
     bad.write_text(open(os.path.join(SCENES, "point_photometric.xml")).read().replace("wallwasher.ies", "missing.ies"))
     r = subprocess.run([sys.executable, "-m", "emitters.cli", "render", str(bad)], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "luminaire file not found" in r.stderr
+
+
+def test_emitters_are_freed_with_their_scene():
+    import gc
+    import weakref
+    refs = []
+    for _ in range(3):
+        scene = floor_scene(light_dict(os.path.join(SCENES, "luminaires", "spot.ies"),
+                                       mi.ScalarTransform4f().translate([0, 0, 1])), res=8)
+        render(scene, spp=1)
+        refs.append(weakref.ref(scene.emitters()[0]))
+        del scene
+    gc.collect()
+    assert [r() is None for r in refs] == [True, True, True]
