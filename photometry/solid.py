@@ -22,10 +22,7 @@ def _is_drjit(x):
 
 def _backend_types(d):
     """Float, UInt32, Array2f and Texture2f of the Dr.Jit backend that `d` lives on."""
-    import drjit as dr
-    Float = dr.value_t(d) if hasattr(dr, "value_t") else type(d.x)
-    if not dr.is_array_v(Float):
-        Float = type(d.x)
+    Float = type(d.x)
     module = __import__(Float.__module__, fromlist=["Float"])
     return Float, module.UInt32, module.Array2f, getattr(module, "Texture2f", None), module.TensorXf
 
@@ -40,8 +37,6 @@ class _Stack:
         keep = weight != 0.0
         for axis, sign in domain.mirrors:   # images farther than α from the domain are never reached
             keep &= sign * entries[:, axis] >= -math.sin(alpha) - 1e-9
-        if domain.rotational:
-            keep &= True
         entries, weight = entries[keep], weight[keep]
         self.n_theta = int(np.clip(math.ceil(np.pi / (0.75 * alpha)), 1, max_rows))
         self.n_phi = 1 if domain.rotational else int(min(2 * self.n_theta, 2 * max_rows))
