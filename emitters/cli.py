@@ -118,7 +118,37 @@ def _render_parser(sub):
     p.set_defaults(run=_render)
 
 
-_EXTRA = [_render_parser]
+def _compare(args):
+    from .compare import METRICS, heatmap, read_image
+    a, b = read_image(args.a), read_image(args.b)
+    if a.shape != b.shape:
+        raise ValueError(f"images differ in size: {args.a} is {a.shape}, {args.b} is {b.shape}")
+    values = {name: fn(a, b) for name, fn in METRICS.items()}
+    for name, value in values.items():
+        print(f"{name}: {value:.6g}")
+    if args.heatmap:
+        heatmap(a, b, args.heatmap)
+        print(f"heatmap -> {args.heatmap}")
+    if args.max is not None:
+        value = values[args.metric]
+        worse = value < args.max if args.metric == "psnr" else value > args.max
+        if worse:
+            print(f"{args.metric} {value:.6g} is past --max {args.max:g}", file=sys.stderr)
+            return 1
+    return 0
+
+
+def _compare_parser(sub):
+    p = sub.add_parser("compare", help="compare two images (EXR): relative MSE, PSNR, heatmap")
+    p.add_argument("a")
+    p.add_argument("b", help="the reference")
+    p.add_argument("--metric", choices=["relmse", "psnr"], default="relmse", help="metric tested by --max")
+    p.add_argument("--heatmap", help="write a difference heatmap PNG with a colour bar")
+    p.add_argument("--max", type=float, help="exit 1 when the metric is worse than this (psnr: lower)")
+    p.set_defaults(run=_compare)
+
+
+_EXTRA = [_render_parser, _compare_parser]
 
 
 def main(argv=None):

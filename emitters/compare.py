@@ -1,0 +1,44 @@
+"""Image comparison for ``photometric compare``: robust relative MSE, PSNR, a heatmap."""
+
+import numpy as np
+
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+
+
+def read_image(path):
+    import mitsuba as mi
+    if mi.variant() is None:
+        mi.set_variant("llvm_ad_rgb")
+    img = np.array(mi.Bitmap(str(path)), dtype=np.float64)
+    return img if img.ndim == 3 else img[..., None]
+
+
+def relmse(a, b, eps=1e-2):
+    """Mean of (a − b)² / (b² + ε·mean(b)²): relative where b is bright, finite where b is black."""
+    floor = eps * max(float(np.mean(b)) ** 2, 1e-30)
+    return float(np.mean((a - b) ** 2 / (b * b + floor)))
+
+
+def psnr(a, b):
+    peak = max(float(np.max(b)), 1e-30)
+    mse = float(np.mean((a - b) ** 2))
+    return float("inf") if mse == 0 else 10.0 * np.log10(peak * peak / mse)
+
+
+METRICS = {"relmse": relmse, "psnr": psnr}
+
+
+def heatmap(a, b, out):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    la, lb = a[..., :3] @ LUMA if a.shape[-1] >= 3 else a[..., 0], b[..., :3] @ LUMA if b.shape[-1] >= 3 else b[..., 0]
+    floor = 1e-2 * max(float(np.mean(lb)), 1e-30)
+    rel = (la - lb) / (np.abs(lb) + floor)
+    lim = max(float(np.percentile(np.abs(rel), 99)), 1e-6)
+    fig, ax = plt.subplots(figsize=(5, 4.2))
+    im = ax.imshow(rel, cmap="RdBu_r", vmin=-lim, vmax=lim)
+    fig.colorbar(im, ax=ax, label="(A − B) / B, luminance")
+    ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)

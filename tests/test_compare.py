@@ -1,0 +1,51 @@
+"""photometric compare: metrics on known images, exit status, heatmap."""
+
+import subprocess
+import sys
+
+import mitsuba as mi
+import numpy as np
+import pytest
+
+from emitters.compare import psnr, relmse
+
+
+def write(path, img):
+    mi.set_variant("llvm_ad_rgb")
+    mi.Bitmap(np.ascontiguousarray(img, dtype=np.float32)).write(str(path))
+
+
+def run(*args):
+    return subprocess.run([sys.executable, "-m", "emitters.cli", "compare", *map(str, args)],
+                          capture_output=True, text=True)
+
+
+def test_relmse_is_relative_and_finite_on_black():
+    b = np.ones((8, 8, 3))
+    b[:4] = 0.0                                   # black half
+    # 1% on the lit half, 0 on the black half; the floor is 1e-2 · mean(b)² = 0.0025
+    assert relmse(1.01 * b, b) == pytest.approx(0.5 * 1e-4 / 1.0025, rel=1e-6)
+    assert np.isfinite(relmse(b + 1.0, b))
+    assert psnr(b, b) == float("inf")
+    assert psnr(b + 0.1, b) == pytest.approx(20.0, rel=1e-9)
+
+
+def test_cli_compare_exit_status_and_heatmap(tmp_path):
+    rng = np.random.default_rng(0)
+    ref = rng.random((16, 16, 3)) + 0.5
+    write(tmp_path / "ref.exr", ref)
+    write(tmp_path / "same.exr", ref)
+    write(tmp_path / "scaled.exr", 1.01 * ref)
+    r = run(tmp_path / "same.exr", tmp_path / "ref.exr", "--max", "1e-6")
+    assert r.returncode == 0 and "relmse: 0" in r.stdout
+    r = run(tmp_path / "scaled.exr", tmp_path / "ref.exr", "--max", "1e-5", "--heatmap", tmp_path / "h.png")
+    assert r.returncode == 1
+    value = float(r.stdout.split("relmse:")[1].split()[0])
+    expected = float(np.mean((0.01 * ref) ** 2 / (ref ** 2 + 1e-2 * np.mean(ref) ** 2)))
+    assert value == pytest.approx(expected, rel=1e-4)
+    assert (tmp_path / "h.png").stat().st_size > 1000
+    r = run(tmp_path / "scaled.exr", tmp_path / "ref.exr", "--metric", "psnr", "--max", "30")
+    assert r.returncode == 0          # PSNR ≈ 44 dB is better than 30
+    write(tmp_path / "small.exr", ref[:8])
+    r = run(tmp_path / "small.exr", tmp_path / "ref.exr")
+    assert r.returncode == 2 and "differ in size" in r.stderr
