@@ -148,7 +148,27 @@ def _compare_parser(sub):
     p.set_defaults(run=_compare)
 
 
-_EXTRA = [_render_parser, _compare_parser]
+def _plot(args):
+    import os
+    import photometry
+    from .plots import polar_plot
+    model = photometry.load(args.file)
+    if not args.polar:
+        raise ValueError("nothing to plot: give --polar OUT.png")
+    os.makedirs(os.path.dirname(os.path.abspath(args.polar)), exist_ok=True)
+    polar_plot(model, args.polar, title=f"{os.path.basename(args.file)}: candela")
+    print(f"polar curves -> {args.polar}")
+    return 0
+
+
+def _plot_parser(sub):
+    p = sub.add_parser("plot", help="plot a luminaire file (polar candela curves)")
+    p.add_argument("file")
+    p.add_argument("--polar", help="PNG of the C0-C180 and C90-C270 candela curves")
+    p.set_defaults(run=_plot)
+
+
+_EXTRA = [_render_parser, _compare_parser, _plot_parser]
 
 
 def main(argv=None):

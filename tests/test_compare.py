@@ -49,3 +49,21 @@ def test_cli_compare_exit_status_and_heatmap(tmp_path):
     write(tmp_path / "small.exr", ref[:8])
     r = run(tmp_path / "small.exr", tmp_path / "ref.exr")
     assert r.returncode == 2 and "differ in size" in r.stderr
+
+
+def test_polar_curves_follow_the_c_planes(tmp_path):
+    import os
+    import photometry
+    from conftest import SCENES
+    from emitters.plots import polar_curves
+    m = photometry.load(os.path.join(SCENES, "luminaires", "wallwasher.ies"))
+    angle, a, b = polar_curves(m)
+    g = np.abs(angle)
+    np.testing.assert_allclose(a[angle >= 0], m.candela_at(0.0, g[angle >= 0]), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(a[angle <= 0], m.candela_at(180.0, g[angle <= 0]), rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(b[angle >= 0], m.candela_at(90.0, g[angle >= 0]), rtol=1e-9, atol=1e-9)
+    assert angle[np.argmax(a)] == pytest.approx(60.0, abs=2.0)      # the wall-washer throws at C0, γ ≈ 60°
+    out = tmp_path / "p.png"
+    r = subprocess.run([sys.executable, "-m", "emitters.cli", "plot", os.path.join(SCENES, "luminaires", "wallwasher.ies"),
+                        "--polar", str(out)], capture_output=True, text=True)
+    assert r.returncode == 0 and out.stat().st_size > 5000
