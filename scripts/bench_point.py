@@ -4,6 +4,8 @@
     python scripts/bench_point.py [--spp 16] [--runs 7] [--out out/bench_point.json]
 """
 
+
+import photometry  # noqa: F401  (points Dr.Jit at a working LLVM before it starts)
 import argparse
 import json
 import os

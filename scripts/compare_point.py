@@ -4,6 +4,8 @@ side-by-side PNG with render times (same exposure for both).
     python scripts/compare_point.py [--spp 64] [--out out/compare_point.png]
 """
 
+
+import photometry  # noqa: F401  (points Dr.Jit at a working LLVM before it starts)
 import argparse
 import os
 import time

@@ -9,6 +9,8 @@ the strong spot lands at world −X and the weak one at world −Y: a quarter tu
 seen from above, as LM-63 defines it.
 """
 
+
+import photometry  # noqa: F401  (points Dr.Jit at a working LLVM before it starts)
 import argparse
 import os
 import tempfile

@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 import pytest
-from drjit.llvm.ad import Array3f
 
-import photometry
+import photometry  # first: it points Dr.Jit at a working LLVM
+from drjit.llvm.ad import Array3f
 from photometry import sphere
 from photometry.reconstruction import Domain, Level, _flux_coefficients
 from photometry.solid import Solid
