@@ -331,7 +331,8 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
     out = []
     nodes, r_nodes = fitter.nodes, fitter.node_values.astype(np.float64).copy()
     watch, watch_sr = fitter.watch_lattice(math.radians(1.0))
-    r_watch = fitter.sample(watch)
+    f_watch = fitter.sample(watch)
+    r_watch = f_watch.copy()
     flux = 0.0
     if peak <= 0:
         return out
@@ -339,7 +340,7 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         alpha = math.radians(alpha0_deg) / 2 ** ell
         omp = sphere.one_minus_cos(alpha)
         centres = fitter.lattice(alpha / 2.0, margin=alpha / 4.0)
-        negative = np.nonzero(r_watch > fitter.sample(watch) + 0.1 * tolerance * peak)[0] if ell else \
+        negative = np.nonzero(r_watch > f_watch + 0.1 * tolerance * peak)[0] if ell else \
             np.zeros(0, dtype=np.int64)
         extra, r_extra = watch[negative], r_watch[negative]
         known = np.concatenate([nodes, extra])
@@ -348,7 +349,7 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         # Prune: a kernel is fitted only where a measured direction in its support
         # is still off by more than prune·tolerance·peak, or the sum dips below
         # zero (the first level is complete).
-        f_known = np.concatenate([fitter.node_values, fitter.sample(extra)])
+        f_known = np.concatenate([fitter.node_values, f_watch[negative]])
         scale = np.maximum(np.abs(f_known), relative_floor * peak)
         off = np.abs(r_known) > prune * tolerance * scale
         off[len(nodes):] = True
@@ -365,7 +366,8 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         pre = fitter.lattice(alpha / 2.0 / math.sqrt(2.0))
         if ell > 0 and not d.rotational:
             pre = pre[_near(pre, centres, alpha)]
-        r_pre = fitter.sample(pre) - evaluate_levels(d, out, pre)
+        f_pre = fitter.sample(pre)
+        r_pre = f_pre - evaluate_levels(d, out, pre)
         pp, cp, kp = _level_matrix(d, pre, centres, omp)
         # Measured directions far denser than the level's kernels add cost, not
         # information: its rows use at most one per cell of a quarter of the spacing.
@@ -382,7 +384,7 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         # Rows weigh relative errors where the intensity is low (κ·peak floor), so the
         # flux constraint moves light where there is light, not into dark zones.
         w_known = math.sqrt(node_weight) * peak / (np.abs(f_known) + relative_floor * peak)
-        w_pre = peak / (np.abs(fitter.sample(pre)) + relative_floor * peak)
+        w_pre = peak / (np.abs(f_pre) + relative_floor * peak)
         rows = np.concatenate([row_n[pn_fit], row_p[pp]])
         cols = np.concatenate([cn_fit, cp])
         vals = np.concatenate([kn_fit * w_known[pn_fit], kp * w_pre[pp]])
@@ -411,7 +413,7 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         flux += float(coef @ x)
         r_nodes = r_new
         r_watch -= evaluate_levels(d, [lv], watch)
-        clamp = float(np.maximum(r_watch - fitter.sample(watch), 0.0) @ watch_sr)
+        clamp = float(np.maximum(r_watch - f_watch, 0.0) @ watch_sr)
         clamp /= max(fitter.flux_target, 1e-300)
         flux_err = flux / fitter.flux_target - 1.0 if fitter.flux_target > 0 else 0.0
         lv.stats = {"level": ell, "alpha_deg": math.degrees(alpha), "kernels": n,
@@ -420,18 +422,17 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
             progress(lv.stats)
         if err <= tolerance and clamp <= negative_flux:
             break
-    _compensate_clamping(fitter, out, r_nodes, r_watch, watch, watch_sr, tolerance)
+    _compensate_clamping(fitter, out, r_nodes, f_watch - r_watch, watch_sr, tolerance)
     return out
 
 
-def _compensate_clamping(fitter, levels, r_nodes, r_watch, watch, watch_sr, tolerance):
+def _compensate_clamping(fitter, levels, r_nodes, values, watch_sr, tolerance):
     """Evaluation clamps the kernel sum at zero, which adds the flux of its negative
     dips. Where dips remain, scale every weight by Φ/(Φ + dips) so the clamped solid
     carries the zonal flux, if the measured directions stay within 1.2 × tolerance."""
     if not levels or fitter.flux_target <= 0:
         return
     peak = fitter.peak
-    values = fitter.sample(watch) - r_watch
     dips = float(np.maximum(-values, 0.0) @ watch_sr)
     kappa = fitter.flux_target / (fitter.flux_target + dips)
     fitted = fitter.node_values - r_nodes

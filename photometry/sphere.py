@@ -81,18 +81,6 @@ def pairs(points, centres, omp):
     return np.concatenate(out_p), np.concatenate(out_c), np.concatenate(out_s)
 
 
-def cap_quadrature(n_t=6, n_b=48):
-    """Nodes (s, β) and weights on a kernel's cap: Σ w·s² = 1 for the normalised
-    kernel K = 3 s² / (2π (1 − p)), with t = p + s (1 − p) (Gauss–Legendre in t)."""
-    x, w = np.polynomial.legendre.leggauss(n_t)
-    s = 0.5 * (x + 1.0)
-    beta = (np.arange(n_b) + 0.5) * 2.0 * np.pi / n_b
-    ws = 0.5 * w * 3.0 / (2.0 * np.pi) * (2.0 * np.pi / n_b)   # dt = (1−p) ds/…; 1/(1−p) cancels
-    S, B = np.meshgrid(s, beta, indexing="ij")
-    W = np.repeat(ws[:, None], n_b, axis=1)
-    return S.ravel(), B.ravel(), W.ravel()
-
-
 def tangent_frames(c):
     """Two unit tangents orthogonal to each centre (rows of c)."""
     a = np.where(np.abs(c[:, 2:3]) < 0.9, np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0.0, 0.0]]))
