@@ -91,8 +91,7 @@ def define(mi, dr):
         def sample_direction(self, it, sample, active=True):
             p = self._position()
             d = mi.Vector3f(p - it.p)
-            dist2 = dr.squared_norm(d)
-            dist = dr.sqrt(dist2)
+            dist = dr.norm(d)
             inv_dist = dr.rcp(dist)
             ds = dr.zeros(mi.DirectionSample3f)
             ds.p = p
@@ -104,17 +103,13 @@ def define(mi, dr):
             ds.emitter = mi.EmitterPtr(self)
             ds.d = d * inv_dist
             ds.dist = dist
-            local = self._local(-ds.d)
-            si = dr.zeros(mi.SurfaceInteraction3f)
-            si.wavelengths = it.wavelengths
-            value = self._spectrum(si, active) * self._candela(local) * inv_dist * inv_dist
-            active &= dist2 > 0
-            return ds, dr.select(active, value, 0.0)
+            return ds, self.eval_direction(it, ds, active)
 
         def pdf_direction(self, it, ds, active=True):
             return mi.Float(0.0)
 
         def eval_direction(self, it, ds, active=True):
+            """Illuminance-giving intensity/d² arriving at `it` from the light (0 at d = 0)."""
             local = self._local(-ds.d)
             si = dr.zeros(mi.SurfaceInteraction3f)
             si.wavelengths = it.wavelengths
