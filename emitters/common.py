@@ -96,16 +96,3 @@ class DirectionSampler:
         local = mi.Vector3f(*[sum(canon[j] * float(F[i][j]) for j in range(3) if F[i][j] != 0) for i in range(3)])
         pdf = pmf / dr.gather(mi.Float, self.cell_omega, index)
         return local, pdf
-
-    def pdf(self, local):
-        import drjit as dr
-        import mitsuba as mi
-        F = self.frame
-        comps = (local.x, local.y, local.z)
-        u = [sum(comps[k] * float(F[k][j]) for k in range(3) if F[k][j] != 0) for j in range(3)]
-        theta = dr.atan2(dr.sqrt(dr.fma(u[0], u[0], u[1] * u[1])), u[2])
-        phi = dr.atan2(u[1], u[0]) + math.pi
-        row = dr.clip(mi.UInt32(theta / self.dtheta), 0, self.n_theta - 1)
-        col = dr.clip(mi.UInt32(phi / self.dphi), 0, self.n_phi - 1)
-        index = row * self.n_phi + col
-        return self.dist.eval_pmf_normalized(index) / dr.gather(mi.Float, self.cell_omega, index)
