@@ -19,8 +19,8 @@ def register():
     if variant is None:
         raise RuntimeError("call mi.set_variant(...) before emitters.register()")
     if variant not in _REGISTERED:
-        from . import point
-        classes = {"photometric_point": point.define(mi, dr)}
+        from . import area, point
+        classes = {"photometric_point": point.define(mi, dr), "photometric_area": area.define(mi, dr)}
         for name, cls in classes.items():
             mi.register_emitter(name, cls)
         _REGISTERED[variant] = classes

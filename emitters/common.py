@@ -31,6 +31,26 @@ def reconstruction_settings(props):
     return out
 
 
+def luminaire_frame(linear):
+    """World → luminaire rotation (rows X, Y, Z) of a to_world's 3×3 part: Z is the
+    transformed +Z normal (M⁻ᵀ ẑ, a shape's normal), X the transformed +X made
+    orthogonal to it, Y = Z × X. Scale and shear place and size a source; they never
+    distort its intensity distribution."""
+    m = np.asarray(linear, dtype=np.float64)
+    z = np.linalg.inv(m).T @ np.array([0.0, 0.0, 1.0])
+    z /= np.linalg.norm(z)
+    x = m @ np.array([1.0, 0.0, 0.0])
+    x = x - np.dot(x, z) * z
+    x /= np.linalg.norm(x)
+    return np.stack([x, np.cross(z, x), z])
+
+
+def rotate(mi, dr, rows, w):
+    """rows · w for a Dr.Jit vector w and a constant 3×3 numpy matrix."""
+    return mi.Vector3f(*[dr.fma(w.x, float(rows[i, 0]), dr.fma(w.y, float(rows[i, 1]), w.z * float(rows[i, 2])))
+                         for i in range(3)])
+
+
 def resolve(filename):
     import mitsuba as mi
     path = str(mi.file_resolver().resolve(filename))

@@ -18,7 +18,9 @@ levels, tolerance, mode, method, resolution
 to_world : transform
     Placement. Local frame: the luminaire's nadir (γ = 0) is +Z, so
     ``<lookat origin="luminaire" target="floor point"/>`` aims it; C = 0° is +X
-    and C grows counterclockwise seen from above (LM-63), so C = 90° is −Y.
+    and C grows counterclockwise seen from above (LM-63), so C = 90° is −Y. The
+    frame is orthonormalised (``common.luminaire_frame``): a scale in to_world does
+    not distort the distribution, as for ``photometric_area``.
 
 Units: intensity in candela; a diffuse surface of albedo ρ then has radiance
 ρE/π in cd/m² with E in lux.
@@ -29,17 +31,23 @@ import math
 import numpy as np
 
 
-def define(mi, dr):
-    from .common import DirectionSampler, load_solid, reconstruction_settings
-
+def spectral_tools(mi, dr):
+    """``shifted(sample)``: one sample spread over the wavelength channels (Mitsuba's
+    math::sample_shifted, which Python does not expose)."""
     Wavelength = type(dr.zeros(mi.SurfaceInteraction3f).wavelengths)
     n_wavelengths = dr.size_v(Wavelength)
 
-    def _shifted(sample):
-        """One sample spread over the wavelength channels (Mitsuba's math::sample_shifted)."""
+    def shifted(sample):
         if n_wavelengths <= 0:
             return dr.zeros(Wavelength)
         return Wavelength(*[dr.fmod(sample + i / n_wavelengths, 1.0) for i in range(n_wavelengths)])
+    return shifted
+
+
+def define(mi, dr):
+    from .common import DirectionSampler, load_solid, luminaire_frame, reconstruction_settings, rotate
+
+    _shifted = spectral_tools(mi, dr)
 
     class PhotometricPoint(mi.Emitter):
         def __init__(self, props):
@@ -64,15 +72,12 @@ def define(mi, dr):
             """World → luminaire frame for directions, computed once (not per sample)."""
             m = np.array(self.world_transform().matrix, dtype=np.float64).reshape(4, 4)
             self.position = mi.Point3f(*[float(x) for x in m[:3, 3]])
-            self.to_local = np.linalg.inv(m[:3, :3])
+            self.to_local = luminaire_frame(m[:3, :3])
             dr.make_opaque(self.position)
 
         def _local(self, w):
-            """Local direction (not normalised: the solids do that if they need it) of a
-            world direction; exact for non-uniform scales."""
-            r = self.to_local
-            return mi.Vector3f(*[dr.fma(w.x, float(r[i, 0]), dr.fma(w.y, float(r[i, 1]), w.z * float(r[i, 2])))
-                                 for i in range(3)])
+            """Luminaire-frame direction of a world direction (unit when w is)."""
+            return rotate(mi, dr, self.to_local, w)
 
         # -- helpers -----------------------------------------------------------
         def _position(self):
@@ -129,7 +134,7 @@ def define(mi, dr):
                 local, pdf = self.sampler.sample(direction_sample)
                 candela = self._candela(local)
                 inv_pdf = dr.select(pdf > 0, dr.rcp(pdf), 0.0)
-            d = dr.normalize(self.world_transform() @ local)
+            d = dr.normalize(rotate(mi, dr, self.to_local.T, local))
             ray = mi.Ray3f(self._position(), d, time, wavelengths)
             return ray, dr.select(active, weight * candela * inv_pdf, 0.0)
 

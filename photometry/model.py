@@ -177,6 +177,14 @@ class Photometry:
             return float(np.trapezoid(inner, p) if len(p) > 1 else 2 * np.pi * inner[0])
         raise ValueError(f"unknown flux method {method!r} (expected 'zonal' or 'trapezoid')")
 
+    def flux_above_horizon(self):
+        """Zonal flux (lm) emitted above the luminaire's horizontal plane (local z < 0,
+        γ > 90° for Type C); nodes on the horizon count half."""
+        th, ph = np.meshgrid(self.theta_deg, self.phi_deg)
+        z = self.canonical_to_local(th, ph)[..., 2]
+        share = np.where(z < -1e-9, 1.0, np.where(z <= 1e-9, 0.5, 0.0))
+        return float(np.sum(self.candela * self.zone_solid_angles() * share))
+
     @property
     def max_candela(self):
         return float(self.candela.max()) if self.candela.size else 0.0

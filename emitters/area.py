@@ -1,0 +1,266 @@
+"""``photometric_area``: a rectangle or disk luminaire, Lambertian or photometric.
+
+Nest it in a Mitsuba ``rectangle`` or ``disk`` shape; it emits on the shape's normal side.
+
+Parameters
+----------
+filename : string, optional
+    IES LM-63 or EULUMDAT file. Without it the source is Lambertian with ``radiance``.
+radiance : float | rgb | spectrum, default 1
+    Lambertian radiance in cd/m² (used when there is no file).
+intensity : float | rgb | spectrum, default 1
+    Colour / spectral multiplier of the file's candela.
+scale : float, default 1
+    Overall multiplier (differentiable).
+threshold_sr : float, default 0.02
+    Solid angle below which an element (that is also small against its distance) is a
+    point source.
+max_depth : int, default 20
+    Deepest bintree level.
+point_ratio : float, default 5
+    An element is a point when distance > point_ratio × its size; beyond point_ratio
+    source sizes the source is one element: sampled like a point, no subdivision.
+grazing_cos : float, default 0.01
+    Photometric radiance is I(ω) / (A cos θ); it is capped at cos θ = grazing_cos so
+    a file that does not vanish at γ = 90° stays finite. Within 0.57° of grazing the
+    emitted intensity is I(ω)·cos θ / grazing_cos. Lambertian sources are exact.
+tilt_deg, levels, tolerance, mode, method, resolution
+    Reconstruction settings, as for ``photometric_point``.
+
+Frame: the luminaire frame of ``photometric_point``: nadir (γ = 0) is the shape's normal
+(local +Z), C = 0° is the shape's local +X, C = 90° its local −Y. A small rectangle and
+a ``photometric_point`` with the same ``to_world`` have the same far field.
+
+Sampling: ``sample_direction`` descends the solid-angle bintree of
+``emitters.subdivision`` (probability ∝ Ω·cos α per child), then draws a point in the
+leaf; ``pdf_direction`` walks the same tree, so the pdf is exact and every integrator
+(path, direct, volpath, prb, ptracer) stays unbiased with MIS. The emitter reads the
+shape's ``to_world`` when first used; geometry changes after that are not seen.
+"""
+
+import math
+import warnings
+
+import numpy as np
+
+import photometry
+
+
+def define(mi, dr):
+    from .common import DirectionSampler, load_solid, luminaire_frame, reconstruction_settings, rotate
+    from .point import spectral_tools
+    from .subdivision import PlanarSource
+
+    shifted = spectral_tools(mi, dr)
+
+    class PhotometricArea(mi.Emitter):
+        def __init__(self, props):
+            super().__init__(props)
+            self.m_flags = mi.EmitterFlags.Surface
+            self.scale = mi.Float(props.get("scale", 1.0))
+            self.filename = props.get("filename", "")
+            self.settings = {k: props.get(k, d) for k, d in
+                             (("threshold_sr", 0.02), ("max_depth", 20), ("point_ratio", 5.0))}
+            self.settings = {"threshold_sr": float(self.settings["threshold_sr"]),
+                             "max_depth": int(self.settings["max_depth"]),
+                             "point_ratio": float(self.settings["point_ratio"])}
+            self.grazing_cos = float(props.get("grazing_cos", 0.01))
+            if not 0 < self.grazing_cos <= 1:
+                raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {self.grazing_cos}")
+            if self.filename:
+                self.intensity = props.get_emissive_texture("intensity", 1.0)
+                self.solid = load_solid(self.filename, tilt_deg=float(props.get("tilt_deg", 0.0)),
+                                        **reconstruction_settings(props))
+                table = getattr(self.solid, "table", None)
+                if table is None:
+                    table = self.solid.baked((181, 361)).table
+                self.sampler = DirectionSampler(table, self.solid.frame)
+                self._warn_upward()
+            else:
+                self.radiance = props.get_emissive_texture("radiance", 1.0)
+                self.solid = self.sampler = None
+            dr.make_opaque(self.scale)
+            self.source = None
+
+        def _warn_upward(self):
+            model = self.solid.model
+            up = model.flux_above_horizon()
+            total = max(model.flux(), 1e-30)
+            if up > 0.01 * total:
+                warnings.warn(f"{self.filename}: {100 * up / total:.1f} % of the flux is above the horizon "
+                              "(γ > 90°); a one-sided area source does not emit it", photometry.PhotometryWarning)
+
+        # -- geometry, read from the shape on first use ------------------------------
+        def _geo(self):
+            if self.source is None:
+                shape = self.get_shape()
+                kind = shape.class_name()
+                if kind not in ("Rectangle", "Disk"):
+                    raise photometry.PhotometryError(
+                        f"photometric_area must be nested in a rectangle or disk shape, not {kind}")
+                # Entry by entry: converting the whole matrix scatters, which symbolic
+                # regions (where this first runs) forbid.
+                mat = mi.traverse(shape)["to_world"].matrix
+                m = np.array([[float(mat[i][j][0]) for j in range(4)] for i in range(4)])
+                lin = m[:3, :3]
+                o = lin @ np.array([-1.0, -1.0, 0.0]) + m[:3, 3]
+                U, V = lin @ np.array([2.0, 0.0, 0.0]), lin @ np.array([0.0, 2.0, 0.0])
+                normal = np.linalg.inv(lin).T @ np.array([0.0, 0.0, 1.0])
+                self.source = PlanarSource(o, U, V, normal, disk=(kind == "Disk"), **self.settings)
+                self.frame_rows = luminaire_frame(lin)               # world → luminaire
+            return self.source
+
+        def _local(self, w):
+            return rotate(mi, dr, self.frame_rows, w)
+
+        def _to_world(self, v):
+            return rotate(mi, dr, self.frame_rows.T, v)
+
+        def _radiance_cos(self, si, w, cos_s, active):
+            """Radiance × cos θ toward unit world direction w (cos_s = cos θ at the source)."""
+            if self.solid is None:
+                return self.radiance.eval(si, active) * (self.scale * dr.maximum(cos_s, 0.0))
+            candela = self.solid.evaluate(self._local(w))
+            cap = dr.minimum(1.0, cos_s / self.grazing_cos)
+            value = self.intensity.eval(si, active) * (self.scale * candela * cap / self.source.area)
+            return dr.select(cos_s > 0, value, 0.0)
+
+        def _radiance(self, si, w, cos_s, active):
+            if self.solid is None:
+                return dr.select(cos_s > 0, self.radiance.eval(si, active) * self.scale, 0.0)
+            return self._radiance_cos(si, w, cos_s, active) / dr.maximum(cos_s, self.grazing_cos)
+
+        def _si(self, wavelengths, p, uv):
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.wavelengths = wavelengths
+            si.p = p
+            si.uv = uv
+            return si
+
+        # -- direct sampling -----------------------------------------------------------
+        def sample_direction(self, it, sample, active=True):
+            src = self._geo()
+            u0, u1, v0, v1, prob, depth, xi = src.descend(it.p, it.n, xi=(sample.x, sample.y), active=active)
+            u, v, density, inside = src.sample_in_leaf(u0, u1, v0, v1, depth, xi)
+            p = src.point(u, v)
+            d = mi.Vector3f(p - it.p)
+            dist = dr.norm(d)
+            w = d / dist
+            cos_s = -dr.dot(w, src._vec(src.n))
+            area_pdf = prob * density
+            ok = mi.Bool(active) & inside & (cos_s > 0) & (dist > 0) & (area_pdf > 0)
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = p
+            ds.n = mi.Normal3f(*[float(c) for c in src.n])
+            ds.uv = mi.Point2f(u, v)
+            ds.time = it.time
+            ds.pdf = dr.select(ok, area_pdf * dist * dist / cos_s, 0.0)
+            ds.delta = mi.Bool(False)
+            ds.emitter = mi.EmitterPtr(self)
+            ds.d = w
+            ds.dist = dist
+            si = self._si(it.wavelengths, p, ds.uv)
+            weight = self._radiance_cos(si, -w, cos_s, ok) / (area_pdf * dist * dist)
+            return ds, dr.select(ok, weight, 0.0)
+
+        def pdf_direction(self, it, ds, active=True):
+            src = self._geo()
+            u, v = src.uv(ds.p)
+            u0, u1, v0, v1, prob, depth, _ = src.descend(it.p, it.n, target_uv=(u, v), active=active)
+            d = mi.Vector3f(ds.p - it.p)
+            dist2 = dr.squared_norm(d)
+            cos_s = -dr.dot(d, src._vec(src.n)) * dr.rsqrt(dist2)
+            pdf = prob * src.leaf_density(u0, u1, v0, v1, depth) * dist2 / cos_s
+            ok = mi.Bool(active) & (cos_s > 0) & (src.height(it.p) > 0)
+            return dr.select(ok, pdf, 0.0)
+
+        def eval_direction(self, it, ds, active=True):
+            src = self._geo()
+            cos_s = -dr.dot(ds.d, src._vec(src.n))
+            si = self._si(it.wavelengths, ds.p, ds.uv)
+            return dr.select(active, self._radiance(si, -ds.d, cos_s, active), 0.0)
+
+        def eval(self, si, active=True):
+            src = self._geo()
+            cos_s = mi.Frame3f.cos_theta(si.wi)
+            w = si.to_world(si.wi)
+            return dr.select(active, self._radiance(si, w, cos_s, active), 0.0)
+
+        # -- emission sampling (light tracing) ---------------------------------------
+        def _sample_point(self, sample):
+            src = self._geo()
+            if src.disk:
+                d = mi.warp.square_to_uniform_disk_concentric(sample)
+                return 0.5 + 0.5 * d.x, 0.5 + 0.5 * d.y
+            return sample.x, sample.y
+
+        def sample_position(self, time, sample, active=True):
+            src = self._geo()
+            u, v = self._sample_point(sample)
+            ps = dr.zeros(mi.PositionSample3f)
+            ps.p = src.point(u, v)
+            ps.n = mi.Normal3f(*[float(c) for c in src.n])
+            ps.uv = mi.Point2f(u, v)
+            ps.time = time
+            ps.pdf = mi.Float(1.0 / src.area)
+            ps.delta = mi.Bool(False)
+            return ps, dr.select(active, mi.Float(src.area), 0.0)
+
+        def pdf_position(self, ps, active=True):
+            return dr.select(active, mi.Float(1.0 / self._geo().area), 0.0)
+
+        def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
+            src = self._geo()
+            u, v = self._sample_point(spatial_sample)
+            p = src.point(u, v)
+            si = self._si(dr.zeros(mi.SurfaceInteraction3f).wavelengths, p, mi.Point2f(u, v))
+            texture = self.radiance if self.solid is None else self.intensity
+            wavelengths, weight = texture.sample_spectrum(si, shifted(wavelength_sample), active)
+            if self.solid is None:
+                local = mi.warp.square_to_cosine_hemisphere(direction_sample)
+                weight = weight * (self.scale * math.pi * src.area)
+            else:
+                local, pdf = self.sampler.sample(direction_sample)
+                cos_s = local.z
+                cap = dr.minimum(1.0, cos_s / self.grazing_cos)
+                value = self.solid.evaluate(local) * cap * dr.select((pdf > 0) & (cos_s > 0), dr.rcp(pdf), 0.0)
+                weight = weight * (self.scale * value)
+            ray = mi.Ray3f(p, dr.normalize(self._to_world(local)), time, wavelengths)
+            return ray, dr.select(active, weight, 0.0)
+
+        def sample_wavelengths(self, si, sample, active=True):
+            """Wavelengths and the radiance toward world-space ``si.wi`` (ptracer)."""
+            src = self._geo()
+            texture = self.radiance if self.solid is None else self.intensity
+            wavelengths, weight = texture.sample_spectrum(si, shifted(sample), active)
+            if self.solid is None:
+                return wavelengths, weight * self.scale
+            norm2 = dr.squared_norm(si.wi)
+            w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))
+            cos_s = dr.dot(w, src._vec(src.n))
+            candela = self.solid.evaluate(self._local(w))
+            radiance = candela * dr.minimum(1.0, cos_s / self.grazing_cos) / (
+                src.area * dr.maximum(cos_s, self.grazing_cos))
+            return wavelengths, weight * self.scale * dr.select((norm2 > 0) & (cos_s > 0), radiance, 0.0)
+
+        def bbox(self):
+            src = self._geo()
+            corners = np.array([src.o, src.o + src.U, src.o + src.V, src.o + src.U + src.V])
+            lo, hi = corners.min(axis=0), corners.max(axis=0)
+            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(*lo.tolist()), mi.ScalarPoint3f(*hi.tolist()))
+
+        # -- parameters ----------------------------------------------------------------
+        def traverse(self, callback):
+            callback.put("scale", self.scale, mi.ParamFlags.Differentiable)
+            texture = self.radiance if self.solid is None else self.intensity
+            callback.put("radiance" if self.solid is None else "intensity", texture, mi.ParamFlags.Differentiable)
+
+        def parameters_changed(self, keys):
+            dr.make_opaque(self.scale)
+
+        def to_string(self):
+            source = self.filename or "Lambertian"
+            return (f"PhotometricArea[filename=\"{source}\", threshold_sr={self.settings['threshold_sr']}, "
+                    f"max_depth={self.settings['max_depth']}, point_ratio={self.settings['point_ratio']}]")
+
+    return PhotometricArea

@@ -1,0 +1,259 @@
+"""Solid-angle bintree over a planar source (rectangle, or disk in its bounding square).
+
+A source is the parallelogram p(u, v) = o + u·U + v·V, (u, v) ∈ [0, 1]², in world space.
+Seen from a receiver, an element [u0, u1]×[v0, v1] is split across its longer side at
+the cut that gives both halves the same solid angle (safeguarded Newton on the exact
+solid angle), until it subtends less than ``threshold_sr`` and is smaller than
+distance / ``point_ratio`` (then it is a point source), or ``max_depth`` is reached.
+A receiver farther than ``point_ratio`` source sizes never splits: the source is one
+element (the far field costs one sample, as a point light does).
+
+The same descent serves Monte Carlo sampling (a child is chosen with probability
+proportional to its estimated contribution Ω·cos α, the pdf being exact) and the
+deterministic integrator (every leaf visited). Solid angles use the triangle form
+tan(Ω/2) = |a·(b×c)| / (abc + (a·b)c + (a·c)b + (b·c)a), whose numerator is the
+receiver height times the element area: exact in float32, no cancelling corner sums.
+"""
+
+import math
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from photometry import PhotometryError
+
+
+class PlanarSource:
+    """World-space parametrisation of a rectangle or disk shape, and its bintree."""
+
+    def __init__(self, o, U, V, normal, disk=False, threshold_sr=0.02, max_depth=20,
+                 point_ratio=5.0, newton_steps=2):
+        o, U, V = (np.asarray(x, dtype=np.float64) for x in (o, U, V))
+        cross = np.cross(U, V)
+        self.N = float(np.linalg.norm(cross))           # |U × V|: area of the square domain
+        if not self.N > 0 or not np.isfinite(self.N):
+            raise PhotometryError(f"photometric area source has zero or invalid area (|U×V| = {self.N:g})")
+        n = np.asarray(normal, dtype=np.float64)
+        self.n = n / np.linalg.norm(n)
+        self.disk = bool(disk)
+        self.area = self.N * (math.pi / 4 if disk else 1.0)
+        self.o, self.U, self.V = o, U, V
+        self.center = o + 0.5 * (U + V)
+        self.size = float(max(np.linalg.norm(U), np.linalg.norm(V)))
+        # Dual basis: u = U*·(p − o), v = V*·(p − o) for points in the plane.
+        self.U_dual = np.cross(V, self.n) / np.dot(U, np.cross(V, self.n))
+        self.V_dual = np.cross(self.n, U) / np.dot(V, np.cross(self.n, U))
+        self.threshold = float(threshold_sr)
+        self.max_depth = int(max_depth)
+        self.point_ratio = float(point_ratio)
+        self.newton_steps = int(newton_steps)
+        if not self.threshold > 0:
+            raise PhotometryError(f"threshold_sr must be positive, got {threshold_sr!r}")
+        if self.max_depth < 0 or self.max_depth > 40:
+            raise PhotometryError(f"max_depth must be in 0..40, got {max_depth!r}")
+
+    # -- constants as Dr.Jit literals ---------------------------------------------
+    @staticmethod
+    def _vec(x):
+        return mi.Vector3f(*[float(c) for c in x])
+
+    def point(self, u, v):
+        """World point of parameters (u, v)."""
+        return mi.Point3f(self._vec(self.o) + self._vec(self.U) * u + self._vec(self.V) * v)
+
+    def uv(self, p):
+        """Parameters (u, v) of a world point in the source plane."""
+        d = mi.Vector3f(p) - self._vec(self.o)
+        return dr.dot(d, self._vec(self.U_dual)), dr.dot(d, self._vec(self.V_dual))
+
+    def height(self, r):
+        """Signed distance of receivers r above the source plane (emitting side > 0)."""
+        return dr.dot(mi.Vector3f(r) - self._vec(self.o), self._vec(self.n))
+
+    # -- geometry of one element --------------------------------------------------
+    def _solid_angle(self, rel, E, F, a0, a1, b0, b1, h):
+        """Solid angle of the element rel + a·E + b·F, a ∈ [a0, a1], b ∈ [b0, b1]
+        (rel = o − receiver), seen from a receiver at height h > 0."""
+        p00 = rel + E * a0 + F * b0
+        p10 = rel + E * a1 + F * b0
+        p11 = rel + E * a1 + F * b1
+        p01 = rel + E * a0 + F * b1
+        l00, l10, l11, l01 = dr.norm(p00), dr.norm(p10), dr.norm(p11), dr.norm(p01)
+        num = (a1 - a0) * (b1 - b0) * (self.N * h)
+        d00_11 = dr.dot(p00, p11)
+        den1 = l00 * l10 * l11 + dr.dot(p00, p10) * l11 + d00_11 * l10 + dr.dot(p10, p11) * l00
+        den2 = l00 * l11 * l01 + d00_11 * l01 + dr.dot(p00, p01) * l11 + dr.dot(p11, p01) * l00
+        return 2.0 * (dr.atan2(num, den1) + dr.atan2(num, den2))
+
+    def _cut_slope(self, rel, E, F, t, b0, b1, h):
+        """dΩ/dt of the part a < t: the solid-angle density integrated along the cut line."""
+        w = rel + E * t
+        s = dr.norm(F)
+        wf = dr.dot(w, F) / s
+        m2 = dr.maximum(dr.squared_norm(dr.cross(w, F)) / (s * s), 1e-30)
+        x0, x1 = s * b0 + wf, s * b1 + wf
+        line = x1 * dr.rsqrt(x1 * x1 + m2) - x0 * dr.rsqrt(x0 * x0 + m2)
+        return self.N * h / (s * m2) * line
+
+    def _coverage(self, u0, u1, v0, v1):
+        """Estimated fraction of the element inside the disk (1 for a rectangle), and
+        whether the element straddles the rim."""
+        if not self.disk:
+            return mi.Float(1.0), mi.Bool(False)
+        qx = dr.clip(0.5, u0, u1) - 0.5
+        qy = dr.clip(0.5, v0, v1) - 0.5
+        near = dr.sqrt(qx * qx + qy * qy)
+        fx = dr.maximum(dr.abs(u0 - 0.5), dr.abs(u1 - 0.5))
+        fy = dr.maximum(dr.abs(v0 - 0.5), dr.abs(v1 - 0.5))
+        far = dr.sqrt(fx * fx + fy * fy)
+        partial = (near < 0.5) & (far > 0.5)
+        frac = dr.clip((0.5 - near) / dr.maximum(far - near, 1e-12), 0.05, 1.0)
+        cover = dr.select(near >= 0.5, 0.0, dr.select(far <= 0.5, 1.0, frac))
+        return cover, partial
+
+    def _weight(self, rel, nr, omega, u0, u1, v0, v1):
+        """Estimated contribution of an element: Ω · (bound on the receiver cosine) · coverage."""
+        c = rel + self._vec(self.U) * (0.5 * (u0 + u1)) + self._vec(self.V) * (0.5 * (v0 + v1))
+        dist = dr.norm(c)
+        half_diag = 0.5 * dr.norm(self._vec(self.U) * (u1 - u0) + self._vec(self.V) * (v1 - v0))
+        cos_r = dr.dot(nr, c) / dist + half_diag / dist
+        has_normal = dr.squared_norm(nr) > 0
+        cos_r = dr.select(has_normal, dr.clip(cos_r, 1e-3, 1.0), 1.0)
+        cover, _ = self._coverage(u0, u1, v0, v1)
+        return omega * cos_r * cover
+
+    def is_leaf(self, rel, h, omega, u0, u1, v0, v1, depth):
+        """An element is a point source when small in solid angle and in size."""
+        lu = (u1 - u0) * float(np.linalg.norm(self.U))
+        lv = (v1 - v0) * float(np.linalg.norm(self.V))
+        c = rel + self._vec(self.U) * (0.5 * (u0 + u1)) + self._vec(self.V) * (0.5 * (v0 + v1))
+        size = dr.maximum(lu, lv)
+        small = size * self.point_ratio < dr.norm(c)
+        _, partial = self._coverage(u0, u1, v0, v1)
+        threshold = dr.select(partial & (depth > 0), 0.25 * self.threshold, self.threshold)
+        root_far = (depth == 0) & small
+        return (depth >= self.max_depth) | root_far | (small & (omega < threshold))
+
+    def split(self, rel, h, nr, omega, u0, u1, v0, v1):
+        """Cut of an element into two halves of equal solid angle across its longer side.
+
+        Returns (along_u, t, omega_lo, omega_hi, p_lo): the cut axis, the cut parameter,
+        both halves' solid angles and the probability of the lower half."""
+        U, V = self._vec(self.U), self._vec(self.V)
+        along_u = (u1 - u0) * float(np.linalg.norm(self.U)) >= (v1 - v0) * float(np.linalg.norm(self.V))
+        E, F = dr.select(along_u, U, V), dr.select(along_u, V, U)
+        a0, a1 = dr.select(along_u, u0, v0), dr.select(along_u, u1, v1)
+        b0, b1 = dr.select(along_u, v0, u0), dr.select(along_u, v1, u1)
+        lo, hi = mi.Float(a0), mi.Float(a1)
+        t = 0.5 * (a0 + a1)
+        target = 0.5 * omega
+        for _ in range(self.newton_steps):
+            g = self._solid_angle(rel, E, F, a0, t, b0, b1, h) - target
+            lo, hi = dr.select(g < 0, t, lo), dr.select(g < 0, hi, t)
+            step = t - g / dr.maximum(self._cut_slope(rel, E, F, t, b0, b1, h), 1e-30)
+            t = dr.select((step > lo) & (step < hi), step, 0.5 * (lo + hi))
+        omega_lo = self._solid_angle(rel, E, F, a0, t, b0, b1, h)
+        omega_hi = self._solid_angle(rel, E, F, t, a1, b0, b1, h)
+        u1_lo = dr.select(along_u, t, u1)
+        v1_lo = dr.select(along_u, v1, t)
+        u0_hi = dr.select(along_u, t, u0)
+        v0_hi = dr.select(along_u, v0, t)
+        w_lo = self._weight(rel, nr, omega_lo, u0, u1_lo, v0, v1_lo)
+        w_hi = self._weight(rel, nr, omega_hi, u0_hi, u1, v0_hi, v1)
+        total = w_lo + w_hi
+        p_lo = dr.select(total > 0, w_lo / dr.maximum(total, 1e-38), 0.5)
+        p_lo = dr.clip(p_lo, 1e-6, 1.0 - 1e-6)
+        return along_u, t, omega_lo, omega_hi, p_lo
+
+    def root_solid_angle(self, rel, h):
+        U, V = self._vec(self.U), self._vec(self.V)
+        return self._solid_angle(rel, U, V, 0.0, 1.0, 0.0, 1.0, h)
+
+    # -- the descent -----------------------------------------------------------------
+    def descend(self, r, nr, xi=None, target_uv=None, active=True):
+        """Walk the bintree from receivers r (normals nr, zero for none) to a leaf.
+
+        With ``xi`` (two uniform numbers, reused level by level) the child is drawn by
+        its probability; with ``target_uv`` the walk follows the leaf holding that
+        point. Returns (u0, u1, v0, v1, prob, depth, xi)."""
+        rel = self._vec(self.o) - mi.Vector3f(r)
+        h = self.height(r)
+        nr = mi.Vector3f(nr)
+        zero, one = mi.Float(0.0), mi.Float(1.0)
+        u0, u1, v0, v1 = mi.Float(zero), mi.Float(one), mi.Float(zero), mi.Float(one)
+        prob = mi.Float(1.0)
+        depth = mi.UInt32(0)
+        omega = self.root_solid_angle(rel, h)
+        x = mi.Float(xi[0] if xi is not None else 0.5)
+        y = mi.Float(xi[1] if xi is not None else 0.5)
+        tu = mi.Float(target_uv[0] if target_uv is not None else 0.0)
+        tv = mi.Float(target_uv[1] if target_uv is not None else 0.0)
+        sampling = xi is not None
+        go = mi.Bool(active) & (h > 0) & ~self.is_leaf(rel, h, omega, u0, u1, v0, v1, depth)
+
+        def cond(go, *_):
+            return go
+
+        def body(go, u0, u1, v0, v1, prob, depth, omega, x, y):
+            along_u, t, om_lo, om_hi, p_lo = self.split(rel, h, nr, omega, u0, u1, v0, v1)
+            if sampling:
+                use_x = (depth & 1) == 0
+                z = dr.select(use_x, x, y)
+                take_lo = z < p_lo
+                z = dr.select(take_lo, z / p_lo, (z - p_lo) / (1.0 - p_lo))
+                z = dr.clip(z, 0.0, 0.99999994)
+                x = dr.select(use_x, z, x)
+                y = dr.select(use_x, y, z)
+            else:
+                coord = dr.select(along_u, tu, tv)
+                take_lo = coord < t
+            prob *= dr.select(take_lo, p_lo, 1.0 - p_lo)
+            omega = dr.select(take_lo, om_lo, om_hi)
+            u1 = dr.select(take_lo & along_u, t, u1)
+            v1 = dr.select(take_lo & ~along_u, t, v1)
+            u0 = dr.select(~take_lo & along_u, t, u0)
+            v0 = dr.select(~take_lo & ~along_u, t, v0)
+            depth += 1
+            go = ~self.is_leaf(rel, h, omega, u0, u1, v0, v1, depth)
+            return go, u0, u1, v0, v1, prob, depth, omega, x, y
+
+        state = dr.while_loop(state=(go, u0, u1, v0, v1, prob, depth, omega, x, y), cond=cond, body=body,
+                              labels=("go", "u0", "u1", "v0", "v1", "prob", "depth", "omega", "x", "y"))
+        _, u0, u1, v0, v1, prob, depth, omega, x, y = state
+        return u0, u1, v0, v1, prob, depth, (x, y)
+
+    # -- sampling a point in a leaf -------------------------------------------------
+    def whole_disk(self, depth):
+        """Leaves that are the whole disk are sampled in the disk itself (no rejection)."""
+        return mi.Bool(self.disk) & (depth == 0)
+
+    def sample_in_leaf(self, u0, u1, v0, v1, depth, xi):
+        """A point of the leaf: (u, v), its density per unit source area given the leaf,
+        and whether it lies on the source (false outside the disk)."""
+        x, y = xi
+        u = dr.fma(u1 - u0, x, u0)
+        v = dr.fma(v1 - v0, y, v0)
+        density = dr.rcp((u1 - u0) * (v1 - v0) * self.N)
+        inside = mi.Bool(True)
+        if self.disk:
+            d = mi.warp.square_to_uniform_disk_concentric(mi.Point2f(x, y))
+            whole = self.whole_disk(depth)
+            u = dr.select(whole, 0.5 + 0.5 * d.x, u)
+            v = dr.select(whole, 0.5 + 0.5 * d.y, v)
+            density = dr.select(whole, 1.0 / self.area, density)
+            inside = self.inside(u, v)
+        return u, v, density, inside
+
+    def leaf_density(self, u0, u1, v0, v1, depth):
+        """Density per unit source area of a point in the given leaf."""
+        density = dr.rcp((u1 - u0) * (v1 - v0) * self.N)
+        if self.disk:
+            density = dr.select(self.whole_disk(depth), 1.0 / self.area, density)
+        return density
+
+    def inside(self, u, v):
+        if not self.disk:
+            return (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
+        du, dv = u - 0.5, v - 0.5
+        return dr.fma(du, du, dv * dv) <= 0.25
