@@ -17,6 +17,10 @@ threshold_sr : float, default 0.02
     point source.
 max_depth : int, default 20
     Deepest bintree level.
+split : string, default "midpoint"
+    Where an element is cut: ``"midpoint"`` of its longer side, or ``"solid_angle"``
+    (the published equal-solid-angle cut; measured 2-5x noisier at equal spp and
+    slower, see the README).
 point_ratio : float, default 5
     An element is a point when distance > point_ratio × its size; beyond point_ratio
     source sizes the source is one element: sampled like a point, no subdivision.
@@ -59,11 +63,11 @@ def define(mi, dr):
             self.m_flags = mi.EmitterFlags.Surface
             self.scale = mi.Float(props.get("scale", 1.0))
             self.filename = props.get("filename", "")
-            self.settings = {k: props.get(k, d) for k, d in
-                             (("threshold_sr", 0.02), ("max_depth", 20), ("point_ratio", 5.0))}
-            self.settings = {"threshold_sr": float(self.settings["threshold_sr"]),
-                             "max_depth": int(self.settings["max_depth"]),
-                             "point_ratio": float(self.settings["point_ratio"])}
+            self.settings = {"threshold_sr": float(props.get("threshold_sr", 0.02)),
+                             "max_depth": int(props.get("max_depth", 20)),
+                             "point_ratio": float(props.get("point_ratio", 5.0)),
+                             "split": str(props.get("split", "midpoint"))}
+            PlanarSource.check_settings(**self.settings)      # fail at load, not at render
             self.grazing_cos = float(props.get("grazing_cos", 0.01))
             if not 0 < self.grazing_cos <= 1:
                 raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {self.grazing_cos}")
@@ -141,7 +145,7 @@ def define(mi, dr):
         def sample_direction(self, it, sample, active=True):
             src = self._geo()
             u0, u1, v0, v1, prob, depth, xi = src.descend(it.p, it.n, xi=(sample.x, sample.y), active=active)
-            u, v, density, inside = src.sample_in_leaf(u0, u1, v0, v1, depth, xi)
+            u, v, density, inside = src.sample_in_leaf(it.p, it.n, u0, u1, v0, v1, depth, xi)
             p = src.point(u, v)
             d = mi.Vector3f(p - it.p)
             dist = dr.norm(d)
@@ -170,7 +174,7 @@ def define(mi, dr):
             d = mi.Vector3f(ds.p - it.p)
             dist2 = dr.squared_norm(d)
             cos_s = -dr.dot(d, src._vec(src.n)) * dr.rsqrt(dist2)
-            pdf = prob * src.leaf_density(u0, u1, v0, v1, depth) * dist2 / cos_s
+            pdf = prob * src.leaf_density(it.p, it.n, u0, u1, v0, v1, depth, u, v) * dist2 / cos_s
             ok = mi.Bool(active) & (cos_s > 0) & (src.height(it.p) > 0)
             return dr.select(ok, pdf, 0.0)
 

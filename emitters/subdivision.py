@@ -1,10 +1,11 @@
 """Solid-angle bintree over a planar source (rectangle, or disk in its bounding square).
 
 A source is the parallelogram p(u, v) = o + u·U + v·V, (u, v) ∈ [0, 1]², in world space.
-Seen from a receiver, an element [u0, u1]×[v0, v1] is split across its longer side at
-the cut that gives both halves the same solid angle (safeguarded Newton on the exact
-solid angle), until it subtends less than ``threshold_sr`` and is smaller than
-distance / ``point_ratio`` (then it is a point source), or ``max_depth`` is reached.
+Seen from a receiver, an element [u0, u1]×[v0, v1] is split across its longer side, at
+its midpoint (default) or, as published, at the cut that gives both halves the same
+solid angle (safeguarded Newton on the exact solid angle), until it subtends less than
+``threshold_sr`` and is smaller than distance / ``point_ratio`` (then it is a point
+source), or ``max_depth`` is reached.
 A receiver farther than ``point_ratio`` source sizes never splits: the source is one
 element (the far field costs one sample, as a point light does).
 
@@ -24,11 +25,18 @@ import numpy as np
 from photometry import PhotometryError
 
 
+# "solid_angle" is the published cut (both halves subtend the same solid angle: three
+# safeguarded Newton steps, within 1 %); "midpoint" halves the longer side. Measured on a Lambertian
+# square 0.1 sizes above a floor (scripts/bench_area.py), the midpoint bintree with the
+# same stopping rule gives a 2-5x lower MSE at a third less time per sample.
+SPLITS = {"midpoint": 0, "solid_angle": 3}
+
+
 class PlanarSource:
     """World-space parametrisation of a rectangle or disk shape, and its bintree."""
 
     def __init__(self, o, U, V, normal, disk=False, threshold_sr=0.02, max_depth=20,
-                 point_ratio=5.0, newton_steps=2):
+                 point_ratio=5.0, split="midpoint", cos_floor=0.1):
         o, U, V = (np.asarray(x, dtype=np.float64) for x in (o, U, V))
         cross = np.cross(U, V)
         self.N = float(np.linalg.norm(cross))           # |U × V|: area of the square domain
@@ -44,14 +52,23 @@ class PlanarSource:
         # Dual basis: u = U*·(p − o), v = V*·(p − o) for points in the plane.
         self.U_dual = np.cross(V, self.n) / np.dot(U, np.cross(V, self.n))
         self.V_dual = np.cross(self.n, U) / np.dot(V, np.cross(self.n, U))
+        self.check_settings(threshold_sr, max_depth, point_ratio, split)
         self.threshold = float(threshold_sr)
         self.max_depth = int(max_depth)
         self.point_ratio = float(point_ratio)
-        self.newton_steps = int(newton_steps)
-        if not self.threshold > 0:
+        self.newton_steps = SPLITS[split]
+        self.cos_floor = float(cos_floor)
+
+    @staticmethod
+    def check_settings(threshold_sr=0.02, max_depth=20, point_ratio=5.0, split="midpoint"):
+        if not float(threshold_sr) > 0:
             raise PhotometryError(f"threshold_sr must be positive, got {threshold_sr!r}")
-        if self.max_depth < 0 or self.max_depth > 40:
+        if not 0 <= int(max_depth) <= 40:
             raise PhotometryError(f"max_depth must be in 0..40, got {max_depth!r}")
+        if not float(point_ratio) > 0:
+            raise PhotometryError(f"point_ratio must be positive, got {point_ratio!r}")
+        if split not in SPLITS:
+            raise PhotometryError(f"split must be one of {sorted(SPLITS)}, got {split!r}")
 
     # -- constants as Dr.Jit literals ---------------------------------------------
     @staticmethod
@@ -117,9 +134,12 @@ class PlanarSource:
         c = rel + self._vec(self.U) * (0.5 * (u0 + u1)) + self._vec(self.V) * (0.5 * (v0 + v1))
         dist = dr.norm(c)
         half_diag = 0.5 * dr.norm(self._vec(self.U) * (u1 - u0) + self._vec(self.V) * (v1 - v0))
-        cos_r = dr.dot(nr, c) / dist + half_diag / dist
+        cos_c = dr.dot(nr, c) / dist
+        # Partly behind the receiver's plane: keep a share bounded by the angular radius,
+        # so every element that may contribute keeps a positive probability.
+        cos_r = dr.maximum(cos_c, self.cos_floor * dr.minimum(half_diag / dist, 1.0))
         has_normal = dr.squared_norm(nr) > 0
-        cos_r = dr.select(has_normal, dr.clip(cos_r, 1e-3, 1.0), 1.0)
+        cos_r = dr.select(has_normal, dr.clip(cos_r, 1e-4, 1.0), 1.0)
         cover, _ = self._coverage(u0, u1, v0, v1)
         return omega * cos_r * cover
 
@@ -184,7 +204,9 @@ class PlanarSource:
         u0, u1, v0, v1 = mi.Float(zero), mi.Float(one), mi.Float(zero), mi.Float(one)
         prob = mi.Float(1.0)
         depth = mi.UInt32(0)
-        omega = self.root_solid_angle(rel, h)
+        # The root's solid angle only steers the published cut; the midpoint bintree needs
+        # none at the root (a root is a leaf exactly when it is far: see is_leaf).
+        omega = self.root_solid_angle(rel, h) if self.newton_steps else mi.Float(0.0)
         x = mi.Float(xi[0] if xi is not None else 0.5)
         y = mi.Float(xi[1] if xi is not None else 0.5)
         tu = mi.Float(target_uv[0] if target_uv is not None else 0.0)
@@ -228,13 +250,63 @@ class PlanarSource:
         """Leaves that are the whole disk are sampled in the disk itself (no rejection)."""
         return mi.Bool(self.disk) & (depth == 0)
 
-    def sample_in_leaf(self, u0, u1, v0, v1, depth, xi):
+    def _corner_density(self, r, nr, u0, u1, v0, v1):
+        """The Lambertian integrand per unit area, h·cos α / d³, at the leaf's corners,
+        floored at a tenth of their maximum so the density stays positive everywhere."""
+        rel = self._vec(self.o) - mi.Vector3f(r)
+        U, V = self._vec(self.U), self._vec(self.V)
+        nr = mi.Vector3f(nr)
+        has_normal = dr.squared_norm(nr) > 0
+        values = []
+        for a, b in ((u0, v0), (u1, v0), (u0, v1), (u1, v1)):
+            q = rel + U * a + V * b
+            inv = dr.rsqrt(dr.squared_norm(q))
+            cos_r = dr.select(has_normal, dr.maximum(dr.dot(nr, q) * inv, 0.0), 1.0)
+            values.append(cos_r * inv * inv)     # h is common to all corners
+        top = dr.maximum(dr.maximum(values[0], values[1]), dr.maximum(values[2], values[3]))
+        floor = dr.maximum(0.1 * top, 1e-30)
+        return [dr.maximum(v, floor) for v in values]
+
+    @staticmethod
+    def _sample_linear(xi, a, b):
+        """x ∈ [0, 1] with density ∝ lerp(x, a, b) (a, b > 0), stable form."""
+        return xi * (a + b) / (a + dr.sqrt(dr.lerp(a * a, b * b, xi)))
+
+    def _leaf_warp(self, r, nr, u0, u1, v0, v1, depth, x, y):
+        """(su, sv) in the leaf's unit square and their density there: the bilinear fit of
+        the integrand at the leaf's corners; a root leaf (the far field) is sampled
+        uniformly and skips the fit (a symbolic branch: no cost there)."""
+        def fit(r, nr, u0, u1, v0, v1, x, y):
+            f00, f10, f01, f11 = self._corner_density(r, nr, u0, u1, v0, v1)
+            sv = self._sample_linear(y, f00 + f10, f01 + f11)
+            su = self._sample_linear(x, dr.lerp(f00, f01, sv), dr.lerp(f10, f11, sv))
+            return su, sv, self._bilinear_density(f00, f10, f01, f11, su, sv)
+
+        def uniform(r, nr, u0, u1, v0, v1, x, y):
+            return mi.Float(x), mi.Float(y), mi.Float(1.0)
+
+        return dr.if_stmt(args=(mi.Point3f(r), mi.Vector3f(nr), u0, u1, v0, v1, x, y), cond=depth > 0,
+                          true_fn=fit, false_fn=uniform, label="leaf_warp")
+
+    def _leaf_pdf(self, r, nr, u0, u1, v0, v1, depth, su, sv):
+        def fit(r, nr, u0, u1, v0, v1, su, sv):
+            f00, f10, f01, f11 = self._corner_density(r, nr, u0, u1, v0, v1)
+            return self._bilinear_density(f00, f10, f01, f11, su, sv)
+
+        def uniform(r, nr, u0, u1, v0, v1, su, sv):
+            return mi.Float(1.0)
+
+        return dr.if_stmt(args=(mi.Point3f(r), mi.Vector3f(nr), u0, u1, v0, v1, su, sv), cond=depth > 0,
+                          true_fn=fit, false_fn=uniform, label="leaf_pdf")
+
+    def sample_in_leaf(self, r, nr, u0, u1, v0, v1, depth, xi):
         """A point of the leaf: (u, v), its density per unit source area given the leaf,
         and whether it lies on the source (false outside the disk)."""
         x, y = xi
-        u = dr.fma(u1 - u0, x, u0)
-        v = dr.fma(v1 - v0, y, v0)
-        density = dr.rcp((u1 - u0) * (v1 - v0) * self.N)
+        su, sv, fit = self._leaf_warp(r, nr, u0, u1, v0, v1, depth, x, y)
+        u = dr.fma(u1 - u0, su, u0)
+        v = dr.fma(v1 - v0, sv, v0)
+        density = fit / ((u1 - u0) * (v1 - v0) * self.N)
         inside = mi.Bool(True)
         if self.disk:
             d = mi.warp.square_to_uniform_disk_concentric(mi.Point2f(x, y))
@@ -245,9 +317,16 @@ class PlanarSource:
             inside = self.inside(u, v)
         return u, v, density, inside
 
-    def leaf_density(self, u0, u1, v0, v1, depth):
-        """Density per unit source area of a point in the given leaf."""
-        density = dr.rcp((u1 - u0) * (v1 - v0) * self.N)
+    @staticmethod
+    def _bilinear_density(f00, f10, f01, f11, su, sv):
+        value = dr.lerp(dr.lerp(f00, f10, su), dr.lerp(f01, f11, su), sv)
+        return value * 4.0 / (f00 + f10 + f01 + f11)
+
+    def leaf_density(self, r, nr, u0, u1, v0, v1, depth, u, v):
+        """Density per unit source area of the point (u, v) in the given leaf."""
+        su = dr.clip((u - u0) / (u1 - u0), 0.0, 1.0)
+        sv = dr.clip((v - v0) / (v1 - v0), 0.0, 1.0)
+        density = self._leaf_pdf(r, nr, u0, u1, v0, v1, depth, su, sv) / ((u1 - u0) * (v1 - v0) * self.N)
         if self.disk:
             density = dr.select(self.whole_disk(depth), 1.0 / self.area, density)
         return density

@@ -21,6 +21,10 @@ LUMA = np.array([0.2126, 0.7152, 0.0722])
 def rgb():
     mi.set_variant("llvm_ad_rgb")
     emitters.register()
+    yield
+    # Every live emitter is traced by every later render (Mitsuba's symbolic calls): drop
+    # this test's scenes, above all those holding a deliberately broken emitter.
+    _KEEP.clear()
 
 
 # -- float64 references ------------------------------------------------------------
@@ -60,9 +64,10 @@ _KEEP = []
 
 
 def source_scene(shape, to_world, emitter):
-    """A scene holding one source; kept alive (the emitter reaches its shape through it)."""
+    """A scene holding one source, kept alive for the test (the emitter reaches its shape
+    through it)."""
     scene = mi.load_dict({"type": "scene", "light": {"type": shape, "to_world": to_world, "emitter": emitter}})
-    _KEEP[:] = _KEEP[-7:] + [scene]
+    _KEEP.append(scene)
     return scene
 
 
@@ -332,3 +337,42 @@ def test_visible_source_radiance_and_spectral_variant():
     emitters.register()
     rgb = render(floor_scene({"type": "photometric_area", "filename": WALLWASHER}), spp=64)
     assert abs(spectral.mean() / rgb.mean() - 1) < 0.02
+
+
+@pytest.mark.parametrize("r,n", RECEIVERS[:4] + RECEIVERS[-3:])
+def test_published_solid_angle_split_is_exact_too(r, n):
+    """The published equal-solid-angle cut is kept as an option: unbiased, noisier."""
+    em = source_scene("rectangle", RECT, {"type": "photometric_area", "radiance": 1.0,
+                                          "split": "solid_angle"}).emitters()[0]
+    n = np.asarray(n, float) / np.linalg.norm(n)
+    exact = lambert_polygon(1.0, RECT_VERTS, r, n)
+    value, se, *_ = estimate(em, r, n)
+    assert abs(value - exact) < max(0.01 * exact, 4 * se)
+
+
+def test_solid_angle_split_halves_the_solid_angle():
+    """Three safeguarded Newton steps put the cut where both halves subtend the same Ω."""
+    src = source_scene("rectangle", RECT, {"type": "photometric_area", "radiance": 1.0,
+                                           "split": "solid_angle"}).emitters()[0]._geo()
+    r = mi.Point3f([0.0, 0.45, -0.3], [0.0, 0.0, 0.2], [0.9, 0.5, 0.0])     # 0.1, 0.5, 1 below the source
+    rel = src._vec(src.o) - mi.Vector3f(r)
+    h = src.height(r)
+    omega = src.root_solid_angle(rel, h)
+    _, _, lo, hi, _ = src.split(rel, h, mi.Vector3f(0, 0, 1), omega, mi.Float(0), mi.Float(1), mi.Float(0), mi.Float(1))
+    assert np.allclose(np.array(lo), np.array(hi), rtol=0.01)
+    assert np.allclose(np.array(lo) + np.array(hi), np.array(omega), rtol=1e-5)
+
+
+@pytest.mark.parametrize("key,value,message", [("threshold_sr", 0.0, "threshold_sr must be positive"),
+                                               ("max_depth", 99, "max_depth must be in 0..40"),
+                                               ("split", "golden", "split must be one of"),
+                                               ("grazing_cos", 0.0, r"grazing_cos must be in \(0, 1\]")])
+def test_bad_parameters_are_clear_errors(key, value, message):
+    with pytest.raises(Exception, match=message):
+        em = source_scene("rectangle", RECT, {"type": "photometric_area", "radiance": 1.0, key: value}).emitters()[0]
+        em._geo()
+
+
+def test_nested_in_another_shape_is_a_clear_error():
+    with pytest.raises(Exception, match="must be nested in a rectangle or disk shape, not Sphere"):
+        source_scene("sphere", mi.ScalarTransform4f(), {"type": "photometric_area", "radiance": 1.0}).emitters()[0]._geo()

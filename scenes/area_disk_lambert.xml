@@ -1,0 +1,33 @@
+<!-- The same disk as a Lambertian source of the same lumens (306.65 lm from 0.196 m2).
+     photometric render scenes/area_disk_lambert.xml -o out/area_disk_lambert.exr -->
+<scene version="3.0.0">
+    <default name="spp" value="64"/>
+    <default name="res" value="320"/>
+    <integrator type="path"><integer name="max_depth" value="3"/></integrator>
+    <sensor type="perspective">
+        <float name="fov" value="50"/>
+        <transform name="to_world"><lookat origin="0, -4.0, 1.25" target="0, 0.3, 0.75" up="0, 0, 1"/></transform>
+        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <film type="hdrfilm"><integer name="width" value="$res"/><integer name="height" value="$res"/></film>
+    </sensor>
+    <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.6, 0.6, 0.6"/></bsdf>
+    <bsdf type="diffuse" id="red"><rgb name="reflectance" value="0.6, 0.15, 0.1"/></bsdf>
+    <shape type="rectangle"><transform name="to_world"><scale value="3"/></transform><ref id="white"/></shape>
+    <shape type="rectangle">
+        <transform name="to_world"><scale value="3"/><rotate x="1" angle="90"/><translate y="3" z="3"/></transform>
+        <ref id="white"/>
+    </shape>
+    <!-- occluder between source and floor: a soft shadow whose penumbra is the source's size -->
+    <shape type="cube">
+        <transform name="to_world"><scale x="0.25" y="0.25" z="0.03"/><translate x="0.15" y="0.1" z="0.8"/></transform>
+        <ref id="red"/>
+    </shape>
+    <!-- 0.5 m diameter downlight at 1.6 m facing down -->
+    <shape type="disk">
+        <transform name="to_world"><scale value="0.25"/><rotate x="1" angle="180"/><translate z="1.6"/></transform>
+        <emitter type="photometric_area">
+            <!-- L = flux / (pi A) = 306.652 / (pi 0.19635) -->
+            <float name="radiance" value="497.13"/>
+        </emitter>
+    </shape>
+</scene>
