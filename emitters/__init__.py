@@ -19,9 +19,12 @@ def register():
     if variant is None:
         raise RuntimeError("call mi.set_variant(...) before emitters.register()")
     if variant not in _REGISTERED:
-        from . import area, point
+        from . import area, direct, point
         classes = {"photometric_point": point.define(mi, dr), "photometric_area": area.define(mi, dr)}
         for name, cls in classes.items():
             mi.register_emitter(name, cls)
+        integrator = direct.define(mi, dr)
+        mi.register_integrator("photometric_direct", lambda props: integrator(props))
+        classes["photometric_direct"] = integrator
         _REGISTERED[variant] = classes
     return _REGISTERED[variant]

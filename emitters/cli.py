@@ -168,7 +168,75 @@ def _plot_parser(sub):
     p.set_defaults(run=_plot)
 
 
-_EXTRA = [_render_parser, _compare_parser, _plot_parser]
+def _illuminance(args):
+    import os
+    import time
+    import mitsuba as mi
+    mi.set_variant(args.variant)
+    import drjit as dr
+    import emitters
+    from . import illuminance as lux
+    emitters.register()
+    axis, offset = lux.parse_plane(args.plane)
+    n, m = lux.parse_grid(args.grid)
+    try:
+        extent = [float(v) for v in args.extent.split(",")]
+        assert len(extent) == 4 and extent[0] < extent[1] and extent[2] < extent[3]
+    except (ValueError, AssertionError):
+        raise ValueError(f"--extent expects A0,A1,B0,B1 with A0 < A1 and B0 < B1, got {args.extent!r}") from None
+    normal = [0.0, 0.0, 0.0]
+    normal[axis] = 1.0
+    if args.normal:
+        normal = [float(v) for v in args.normal.split(",")]
+        if len(normal) != 3 or not any(normal):
+            raise ValueError(f"--normal expects three numbers, not all zero, got {args.normal!r}")
+    if not os.path.isfile(args.scene):
+        raise OSError(2, "No such file or directory", args.scene)
+    params = dict(item.split("=", 1) for item in args.define or [])
+    try:
+        scene = mi.load_file(args.scene, **params)
+    except Exception as e:
+        raise SceneError(f"{args.scene}: {_first_line(e)}") from None
+    integrator = mi.load_dict({"type": "photometric_direct", "threshold_sr": args.threshold_sr,
+                               "occlusion_depth": args.occlusion_depth})
+    points, a, b, others = lux.grid_points(axis, offset, extent, n, m)
+    start = time.perf_counter()
+    values = np.zeros(points.shape[:2])
+    rows_per_batch = max(1, 65536 // n)
+    for row in range(0, m, rows_per_batch):           # batches keep memory flat; progress per batch
+        block = points[row:row + rows_per_batch].reshape(-1, 3)
+        values[row:row + rows_per_batch] = lux.compute(mi, dr, scene, integrator, block, normal).reshape(-1, n)
+        print(f"\rilluminance: {min(row + rows_per_batch, m)}/{m} rows", end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    lux.write_csv(args.output, points, values)
+    s = lux.summary(values)
+    print(f"{n}x{m} points on {args.plane} in {time.perf_counter() - start:.2f} s -> {args.output}: "
+          f"min {s['min']:.2f}, mean {s['mean']:.2f}, max {s['max']:.2f} lux, U0 {s['uniformity']:.3f}")
+    if args.png:
+        names = "xyz"
+        lux.isolux_png(args.png, a, b, values, labels=(f"{names[others[0]]} (m)", f"{names[others[1]]} (m)"),
+                       title=f"{os.path.basename(args.scene)}: illuminance on {args.plane}")
+        print(f"isolux map -> {args.png}")
+    return 0
+
+
+def _illuminance_parser(sub):
+    p = sub.add_parser("illuminance", help="illuminance (lux) of a scene's photometric emitters on a grid")
+    p.add_argument("scene")
+    p.add_argument("--plane", default="z=0", help="measurement plane AXIS=OFFSET (default z=0)")
+    p.add_argument("--extent", default="-1,1,-1,1", help="A0,A1,B0,B1: the grid's range on the plane's two axes (m)")
+    p.add_argument("--grid", default="41x41", help="NxM points")
+    p.add_argument("--normal", help="receiver normal (default: the plane's +axis)")
+    p.add_argument("-o", "--output", default="lux.csv", help="CSV of x, y, z, lux")
+    p.add_argument("--png", help="false-colour isolux map with a legend")
+    p.add_argument("--threshold-sr", type=float, default=0.005)
+    p.add_argument("--occlusion-depth", type=int, default=5)
+    p.add_argument("--variant", default="llvm_ad_rgb")
+    p.add_argument("-D", dest="define", action="append", metavar="KEY=VALUE", help="scene parameter")
+    p.set_defaults(run=_illuminance)
+
+
+_EXTRA = [_render_parser, _compare_parser, _plot_parser, _illuminance_parser]
 
 
 def main(argv=None):

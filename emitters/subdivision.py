@@ -336,3 +336,62 @@ class PlanarSource:
             return (u >= 0) & (u <= 1) & (v >= 0) & (v <= 1)
         du, dv = u - 0.5, v - 0.5
         return dr.fma(du, du, dv * dv) <= 0.25
+
+
+# -- deterministic quantities (photometric_direct) ------------------------------------
+def _edge_term(n, a, b):
+    """γ · n·u of Lambert's formula for the edge a → b (vectors from the receiver)."""
+    c = dr.cross(a, b)
+    cn = dr.norm(c)
+    return dr.atan2(cn, dr.dot(a, b)) * dr.dot(n, c) / dr.maximum(cn, 1e-30)
+
+
+def projected_solid_angle(n, corners):
+    """∫ cos α dω over the convex polygon ``corners`` (vectors from the receiver, in
+    order) clipped to the receiver's upper half-space: Lambert's formula, (1/2)|Σ γ_i n·u_i|,
+    with the clipped polygon's closing edge along the horizon."""
+    total = mi.Float(0.0)
+    exit_pt = mi.Vector3f(0.0)
+    enter_pt = mi.Vector3f(0.0)
+    crosses = mi.Bool(False)
+    count = len(corners)
+    for i in range(count):
+        a, b = corners[i], corners[(i + 1) % count]
+        da, db = dr.dot(n, a), dr.dot(n, b)
+        up_a, up_b = da > 0, db > 0
+        t = da / dr.select(da != db, da - db, 1.0)
+        x = dr.fma(b - a, t, a)
+        leaving, entering = up_a & ~up_b, ~up_a & up_b
+        start = dr.select(entering, x, a)
+        end = dr.select(leaving, x, b)
+        total += dr.select(up_a | up_b, _edge_term(n, start, end), 0.0)
+        exit_pt = dr.select(leaving, x, exit_pt)
+        enter_pt = dr.select(entering, x, enter_pt)
+        crosses |= leaving
+    total += dr.select(crosses, _edge_term(n, exit_pt, enter_pt), 0.0)
+    return 0.5 * dr.abs(total)
+
+
+def _quarter_disk_area(x, y):
+    """Area of the disk of radius 1/2 centred at (1/2, 1/2) with X ≤ x and Y ≤ y (float64)."""
+    F = mi.Float64
+    R = 0.5
+    x, y = F(x) - 0.5, F(y) - 0.5
+
+    def P(t):     # ∫_{-R}^{t} sqrt(R² − s²) ds
+        t = dr.clip(t, -R, R)
+        return 0.5 * (t * dr.safe_sqrt(R * R - t * t) + R * R * dr.safe_asin(t / R)) + math.pi * R * R / 4
+
+    xc = dr.clip(x, -R, R)
+    w = dr.safe_sqrt(R * R - dr.minimum(y * y, R * R))
+    a = dr.clip(xc, -w, w)
+    inner = y * (a + w) + P(a) - P(-w)
+    outer = 2 * P(dr.minimum(xc, -w)) + 2 * (P(dr.maximum(xc, w)) - P(w))
+    return dr.select(y >= R, 2 * P(xc), dr.select(y <= -R, 0.0, inner + dr.select(y >= 0, outer, 0.0)))
+
+
+def disk_coverage(u0, u1, v0, v1):
+    """Exact fraction of the element [u0, u1]×[v0, v1] inside the disk inscribed in [0, 1]²."""
+    A = _quarter_disk_area
+    area = A(u1, v1) - A(u0, v1) - A(u1, v0) + A(u0, v0)
+    return mi.Float(dr.clip(area / (mi.Float64(u1 - u0) * mi.Float64(v1 - v0)), 0.0, 1.0))

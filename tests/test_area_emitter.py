@@ -27,36 +27,8 @@ def rgb():
     _KEEP.clear()
 
 
-# -- float64 references ------------------------------------------------------------
-def lambert_polygon(L, verts, r, nr):
-    """E = (L/2)|Σ γ_i n·u_i| over the polygon clipped to the receiver's upper half-space."""
-    r, nr = np.asarray(r, float), np.asarray(nr, float)
-    poly = [np.asarray(v, float) for v in verts]
-    clipped = []
-    for i in range(len(poly)):
-        a, b = poly[i], poly[(i + 1) % len(poly)]
-        da, db = np.dot(a - r, nr), np.dot(b - r, nr)
-        if da > 0:
-            clipped.append(a)
-        if (da > 0) != (db > 0):
-            clipped.append(a + da / (da - db) * (b - a))
-    total = 0.0
-    for i in range(len(clipped) if len(clipped) >= 3 else 0):
-        a, b = clipped[i] - r, clipped[(i + 1) % len(clipped)] - r
-        a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
-        c = np.cross(a, b)
-        s = np.linalg.norm(c)
-        if s > 0:
-            total += math.atan2(s, np.dot(a, b)) * np.dot(nr, c / s)
-    return 0.5 * L * abs(total)
-
-
-def disk_parallel(L, radius, h, rho):
-    """Receiver parallel to a disk at height h, lateral offset rho (REFERENCE.md)."""
-    if rho == 0:
-        return math.pi * L * radius ** 2 / (h ** 2 + radius ** 2)
-    q = h * h + rho * rho
-    return 0.5 * math.pi * L * (1 - (q - radius ** 2) / math.sqrt((q + radius ** 2) ** 2 - 4 * rho ** 2 * radius ** 2))
+# float64 references: Lambert's polygon formula and the disk's closed forms
+from photometry.closed_forms import disk_parallel, lambert_polygon  # noqa: E402
 
 
 # -- the emitter queried directly -------------------------------------------------
@@ -321,6 +293,9 @@ def test_mis_path_and_ptracer_agree_with_direct(flat_file):
     assert abs(mis.mean() / direct.mean() - 1) < 0.01
     ptracer = render(scene, spp=64, integrator=mi.load_dict({"type": "ptracer", "max_depth": 2}))
     assert abs(ptracer.mean() / direct.mean() - 1) < 0.02
+    for other in ("volpath", "prb"):
+        value = render(scene, spp=64, integrator=mi.load_dict({"type": other, "max_depth": 2}))
+        assert abs(value.mean() / direct.mean() - 1) < 0.01, other
 
 
 def test_visible_source_radiance_and_spectral_variant():

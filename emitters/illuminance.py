@@ -1,0 +1,97 @@
+"""Illuminance on a measurement grid, as lighting-design tools report it: a CSV of lux
+values and a false-colour isolux map with a legend."""
+
+import csv
+import os
+
+import numpy as np
+
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+
+
+def parse_plane(text):
+    """``z=0.75`` (or x=…, y=…) → (axis index, offset)."""
+    try:
+        name, value = text.replace(" ", "").split("=")
+        return "xyz".index(name.lower()), float(value)
+    except ValueError:
+        raise ValueError(f"--plane expects AXIS=OFFSET such as z=0.75, got {text!r}") from None
+
+
+def parse_grid(text):
+    try:
+        n, m = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise ValueError(f"--grid expects NxM such as 41x31, got {text!r}") from None
+    if n < 2 or m < 2 or n * m > 4_000_000:
+        raise ValueError(f"--grid {text}: need 2..2000 points a side")
+    return n, m
+
+
+def grid_points(axis, offset, extent, n, m):
+    """Receiver points of the plane (n along its first in-plane axis, m along the second)
+    and the two in-plane coordinate vectors."""
+    a0, a1, b0, b1 = extent
+    a = np.linspace(a0, a1, n)
+    b = np.linspace(b0, b1, m)
+    A, B = np.meshgrid(a, b, indexing="xy")           # rows: b, columns: a
+    others = [i for i in range(3) if i != axis]
+    p = np.zeros(A.shape + (3,))
+    p[..., axis] = offset
+    p[..., others[0]], p[..., others[1]] = A, B
+    return p, a, b, others
+
+
+def compute(mi, dr, scene, integrator, points, normal):
+    """Lux (luminance of the channels) at (N, 3) points with one normal."""
+    import drjit as dr
+    count = len(points)
+    si = dr.zeros(mi.SurfaceInteraction3f, count)
+    si.p = mi.Point3f(*[points[:, i].astype(np.float32) for i in range(3)])
+    si.n = mi.Normal3f(*[float(c) for c in normal])
+    si.sh_frame = mi.Frame3f(si.n)
+    si.wavelengths = dr.zeros(type(si.wavelengths), count)
+    value = np.array(integrator.illuminance(scene, si), dtype=np.float64)
+    value = value.reshape(-1, count) if value.ndim > 1 else value[None, :]
+    if value.shape[0] == 3:
+        return LUMA @ value
+    return value.mean(axis=0)
+
+
+def write_csv(path, points, lux):
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["x_m", "y_m", "z_m", "lux"])
+        for p, e in zip(points.reshape(-1, 3), lux.ravel()):
+            w.writerow([f"{p[0]:.6g}", f"{p[1]:.6g}", f"{p[2]:.6g}", f"{e:.6g}"])
+
+
+def summary(lux):
+    e = np.asarray(lux, dtype=np.float64)
+    mean = float(e.mean())
+    return {"min": float(e.min()), "mean": mean, "max": float(e.max()),
+            "uniformity": float(e.min() / mean) if mean > 0 else 0.0}
+
+
+def isolux_png(path, a, b, lux, labels=("x (m)", "y (m)"), title="", levels=10):
+    """False-colour illuminance map with isolux lines and a lux colour bar."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    s = summary(lux)
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    top = max(s["max"], 1e-12)
+    filled = ax.contourf(a, b, lux, levels=np.linspace(0, top, 4 * levels + 1), cmap="inferno")
+    lines = ax.contour(a, b, lux, levels=np.linspace(0, top, levels + 1)[1:-1], colors="white", linewidths=0.6)
+    ax.clabel(lines, fmt="%.0f", fontsize=7)
+    fig.colorbar(filled, ax=ax, label="illuminance (lux)")
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
+    ax.set_aspect("equal")
+    ax.set_title(f"{title}\nmin {s['min']:.1f}  mean {s['mean']:.1f}  max {s['max']:.1f} lux, "
+                 f"U0 = {s['uniformity']:.2f}", fontsize=9)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,59 @@
+"""Closed-form illuminance of uniform (Lambertian) sources, float64 numpy: the independent
+references the emitters and integrator are tested and benchmarked against."""
+
+import math
+
+import numpy as np
+
+
+def lambert_polygon(L, verts, r, nr):
+    """E = (L/2)|Σ γ_i n·u_i| (Lambert's formula) from a convex polygon of radiance L (cd/m²)
+    at receiver r with unit normal nr, the polygon clipped to the receiver's upper half-space."""
+    r, nr = np.asarray(r, float), np.asarray(nr, float)
+    poly = [np.asarray(v, float) for v in verts]
+    clipped = []
+    for i in range(len(poly)):
+        a, b = poly[i], poly[(i + 1) % len(poly)]
+        da, db = np.dot(a - r, nr), np.dot(b - r, nr)
+        if da > 0:
+            clipped.append(a)
+        if (da > 0) != (db > 0):
+            clipped.append(a + da / (da - db) * (b - a))
+    total = 0.0
+    for i in range(len(clipped) if len(clipped) >= 3 else 0):
+        a, b = clipped[i] - r, clipped[(i + 1) % len(clipped)] - r
+        a, b = a / np.linalg.norm(a), b / np.linalg.norm(b)
+        c = np.cross(a, b)
+        s = np.linalg.norm(c)
+        if s > 0:
+            total += math.atan2(s, np.dot(a, b)) * np.dot(nr, c / s)
+    return 0.5 * L * abs(total)
+
+
+def disk_parallel(L, radius, h, rho):
+    """Receiver parallel to a disk of radiance L at height h and lateral offset rho."""
+    if rho == 0:
+        return math.pi * L * radius ** 2 / (h ** 2 + radius ** 2)
+    q = h * h + rho * rho
+    return 0.5 * math.pi * L * (1 - (q - radius ** 2) / math.sqrt((q + radius ** 2) ** 2 - 4 * rho ** 2 * radius ** 2))
+
+
+def rect_verts(x0, x1, y0, y1, z):
+    """Corners of an axis-aligned rectangle in the plane z, in order."""
+    return [np.array(v, float) for v in [(x0, y0, z), (x1, y0, z), (x1, y1, z), (x0, y1, z)]]
+
+
+def occluded_rectangle(L, source, occluder, r):
+    """Illuminance on an upward receiver r under a rectangle source (x0, x1, y0, y1, z) partly
+    hidden by a parallel rectangular occluder (x0, x1, y0, y1, z) between them: the source
+    minus its part behind the occluder's central projection from r (a rectangle)."""
+    x0, x1, y0, y1, zs = source
+    a0, a1, b0, b1, zo = occluder
+    k = (zs - r[2]) / (zo - r[2])
+    px0, px1 = r[0] + k * (a0 - r[0]), r[0] + k * (a1 - r[0])
+    py0, py1 = r[1] + k * (b0 - r[1]), r[1] + k * (b1 - r[1])
+    full = lambert_polygon(L, rect_verts(*source), r, (0, 0, 1))
+    ix0, ix1, iy0, iy1 = max(x0, px0), min(x1, px1), max(y0, py0), min(y1, py1)
+    if ix0 >= ix1 or iy0 >= iy1:
+        return full
+    return full - lambert_polygon(L, rect_verts(ix0, ix1, iy0, iy1, zs), r, (0, 0, 1))

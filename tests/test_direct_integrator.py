@@ -1,0 +1,211 @@
+"""photometric_direct: deterministic illuminance against exact formulas (unoccluded and
+occluded), zero variance, the work it skips, agreement with Mitsuba's Monte Carlo
+integrators on every scene, and the illuminance CLI."""
+
+import csv
+import math
+import os
+
+import numpy as np
+import pytest
+
+import emitters
+import mitsuba as mi
+import drjit as dr
+from conftest import SCENES
+from photometry.closed_forms import disk_parallel, lambert_polygon, occluded_rectangle
+from test_area_emitter import DISK, RECEIVERS, RECT, RECT_VERTS
+
+mi.set_variant("llvm_ad_rgb")
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+
+
+@pytest.fixture(autouse=True)
+def rgb():
+    mi.set_variant("llvm_ad_rgb")
+    emitters.register()
+
+
+def receivers(points, normals):
+    P = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    N = np.broadcast_to(np.asarray(normals, dtype=np.float64), P.shape).copy()
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    si = dr.zeros(mi.SurfaceInteraction3f, len(P))
+    si.p = mi.Point3f(*[P[:, i].astype(np.float32) for i in range(3)])
+    si.n = mi.Normal3f(*[N[:, i].astype(np.float32) for i in range(3)])
+    si.sh_frame = mi.Frame3f(si.n)
+    si.wavelengths = dr.zeros(type(si.wavelengths), len(P))
+    return si
+
+
+def illuminance(scene, points, normals, stats=False, **settings):
+    integrator = mi.load_dict(dict({"type": "photometric_direct"}, **settings))
+    out = integrator.illuminance(scene, receivers(points, normals), stats=stats)
+    if stats:
+        value, counts = out
+        return np.array(value)[1], {k: np.array(v) for k, v in counts.items()}
+    return np.array(out)[1]
+
+
+def source(shape, to_world, emitter, **extra):
+    return mi.load_dict(dict({"type": "scene", "light": {"type": shape, "to_world": to_world, "emitter": emitter}},
+                             **extra))
+
+
+def test_unoccluded_rectangle_within_half_a_percent_with_zero_variance():
+    scene = source("rectangle", RECT, {"type": "photometric_area", "radiance": 2.0})
+    pts, nrm = [r for r, _ in RECEIVERS], [n for _, n in RECEIVERS]
+    got = illuminance(scene, pts, nrm)
+    exact = np.array([lambert_polygon(2.0, RECT_VERTS, r, np.asarray(n) / np.linalg.norm(n)) for r, n in RECEIVERS])
+    assert np.all(np.abs(got / exact - 1) < 0.005)
+    assert np.array_equal(got, illuminance(scene, pts, nrm))          # deterministic
+
+
+@pytest.mark.parametrize("leaf", ["polygon", "point"])
+def test_unoccluded_disk_within_half_a_percent(leaf):
+    scene = source("disk", DISK, {"type": "photometric_area", "radiance": 1.0})
+    cases = [(0.04, 0.0), (0.04, 0.3), (0.04, 0.39), (0.3, 0.0), (0.3, 0.5), (1.0, 0.0), (1.0, 1.2), (4.0, 0.0),
+             (16.0, 3.0)]
+    got = illuminance(scene, [(rho, 0.0, 1.0 - h) for h, rho in cases], (0, 0, 1), leaf=leaf)
+    exact = np.array([disk_parallel(1.0, 0.4, h, rho) for h, rho in cases])
+    err = np.abs(got / exact - 1)
+    if leaf == "polygon":
+        assert np.all(err < 0.005)
+    else:     # the published element-as-point: right far away, a few percent close up
+        assert np.all(err[-3:] < 0.005) and err.max() < 0.05
+
+
+# A square occluder between a rectangle source and the floor; exact visible-part
+# illuminance by clipping the source with the occluder's central projection.
+SRC = (-0.5, 0.5, -0.3, 0.3, 1.0)
+OCC = (-0.2, 0.2, -0.2, 0.2, 0.3)
+
+
+def occluded_exact(r):
+    return occluded_rectangle(1.0, SRC, OCC, r)
+
+
+@pytest.fixture(scope="module")
+def occluded():
+    mi.set_variant("llvm_ad_rgb")
+    emitters.register()
+    scene = mi.load_dict({
+        "type": "scene",
+        "light": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 1]).rotate([1, 0, 0], 180)
+                  .scale([0.5, 0.3, 1]), "emitter": {"type": "photometric_area", "radiance": 1.0}},
+        "occluder": {"type": "rectangle", "to_world": mi.ScalarTransform4f().translate([0, 0, 0.3]).scale([0.2, 0.2, 1])}})
+    xs = np.linspace(-0.6, 0.6, 121)
+    pts = np.array([(x, y, 0.0) for x in xs for y in (0.0, 0.05, 0.17, 0.31)])
+    exact = np.array([occluded_exact(p) for p in pts])
+    return scene, pts, exact
+
+
+def penumbra_error(scene, pts, exact, **settings):
+    """Max and RMS relative error in the penumbra (E > 0.01, 3 % of the peak), and the
+    largest value in the umbra."""
+    got = illuminance(scene, pts, (0, 0, 1), **settings)
+    pen = exact > 0.01
+    err = np.abs(got[pen] / exact[pen] - 1)
+    return err.max(), np.sqrt(np.mean(err ** 2)), np.abs(got[~pen]).max()
+
+
+def test_penumbra_within_two_percent_and_converging(occluded):
+    scene, pts, exact = occluded
+    assert (exact > 0.01).sum() > 300 and (exact < 1e-9).sum() > 20      # penumbra and umbra
+    worst, rms, umbra = penumbra_error(scene, pts, exact)
+    assert worst < 0.02 and umbra < 0.01
+    # Tighter settings converge (RMS; the maximum moves with where shadow edges fall
+    # between the five test rays, see docs/bench_direct.csv).
+    sequence = [penumbra_error(scene, pts, exact, threshold_sr=t, occlusion_depth=d)[1]
+                for t, d in ((0.02, 2), (0.02, 4), (0.005, 5), (0.002, 6))]
+    assert sequence[0] > 0.01 and all(a > b for a, b in zip(sequence, sequence[1:]))
+    assert sequence[2] == pytest.approx(rms)
+
+
+def test_only_the_work_the_scene_needs(occluded):
+    scene, _, _ = occluded
+    # A receiver facing away casts no ray and visits no leaf.
+    _, counts = illuminance(scene, [(0.0, 0.0, 0.0)], (0, 0, -1), stats=True)
+    assert counts["rays"][0] == 0 and counts["leaves"][0] == 0
+    # Unoccluded receivers (beside the occluder's shadow): five rays a leaf, no refinement.
+    free = source("rectangle", RECT, {"type": "photometric_area", "radiance": 1.0})
+    _, counts = illuminance(free, [(0.3, 0.1, 0.5), (2.0, 0.0, 0.5)], (0, 0, 1), stats=True)
+    assert np.all(counts["refined"] == 0) and np.all(counts["rays"] == 5 * counts["leaves"])
+    # A far source is one leaf.
+    _, counts = illuminance(free, [(0.0, 0.0, -8.0)], (0, 0, 1), stats=True)
+    assert counts["leaves"][0] == 1 and counts["rays"][0] == 5
+    # Occluded receivers refine only where the rays disagree.
+    _, counts = illuminance(scene, [(0.3, 0.05, 0.0), (-0.6, 0.0, 0.0)], (0, 0, 1), stats=True)
+    assert counts["refined"][0] > 0
+
+
+def test_photometric_area_converges_to_grid_of_points():
+    from test_area_emitter import ROTATED, WALLWASHER, grid_of_points
+    scene = source("rectangle", ROTATED, {"type": "photometric_area", "filename": WALLWASHER})
+    em = scene.emitters()[0]
+    m = np.array(ROTATED.matrix, dtype=np.float64)
+    pts = [(0.1, -0.2, 0.9), (0.5, 0.3, 0.6), (-0.3, 0.1, 0.0)]
+    exact = np.array([grid_of_points(em.solid, m, p, (0, 0, 1), k=128) for p in pts])
+    got = illuminance(scene, pts, (0, 0, 1))
+    assert np.all(np.abs(got / exact - 1) < 0.005)
+
+
+def test_point_light_is_exact():
+    scene = mi.load_dict({"type": "scene", "light": {"type": "photometric_point", "intensity": 50.0,
+                                                     "to_world": mi.ScalarTransform4f().translate([0.3, 0, 2])}})
+    got = illuminance(scene, [(0, 0, 0), (1, 1, 0)], (0, 0, 1))
+    for g, p in zip(got, [(0, 0, 0), (1, 1, 0)]):
+        v = np.array([0.3, 0, 2]) - p
+        d = np.linalg.norm(v)
+        assert g == pytest.approx(50.0 * v[2] / d ** 3, rel=1e-5)
+
+
+# -- against Mitsuba's integrators on every scene ---------------------------------------------
+SCENE_FILES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
+
+
+def render_file(name, integrator, spp, res=24, seed=0):
+    scene = mi.load_file(os.path.join(SCENES, name), res=res)
+    return np.array(mi.render(scene, integrator=mi.load_dict(integrator), spp=spp, seed=seed))[..., :3] @ LUMA
+
+
+@pytest.mark.parametrize("name", SCENE_FILES)
+def test_agrees_with_monte_carlo_on_every_scene(name):
+    """Same seed and spp, so both integrators use the same pixel sample positions: the image
+    mean of a 24×24 render moves by 1–2 % between seeds from the coverage of small, bright
+    features (measured), which this cancels; what is left is the Monte Carlo lighting noise
+    (measured at most 1.1 % for direct, 1.8 % with one indirect bounce). Directly visible
+    sources are hidden for the same reason."""
+    ours = render_file(name, {"type": "photometric_direct", "hide_emitters": True}, spp=128)
+    mc = render_file(name, {"type": "direct", "hide_emitters": True}, spp=128)
+    assert abs(ours.mean() / mc.mean() - 1) < 0.02
+    with_indirect = render_file(name, {"type": "photometric_direct", "hide_emitters": True, "indirect": True,
+                                       "max_path_depth": 2}, spp=128)
+    path = render_file(name, {"type": "path", "max_depth": 3, "hide_emitters": True}, spp=128)
+    assert abs(with_indirect.mean() / path.mean() - 1) < 0.03
+
+
+def test_bad_settings_are_clear_errors():
+    for key, value, message in (("occlusion_depth", 9, "occlusion_depth must be in 0..6"),
+                                ("leaf", "cube", "leaf must be 'polygon' or 'point'"),
+                                ("threshold_sr", -1.0, "threshold_sr must be positive")):
+        with pytest.raises(Exception, match=message):
+            mi.load_dict({"type": "photometric_direct", key: value})
+
+
+# -- illuminance CLI ----------------------------------------------------------------------------
+def test_illuminance_cli_writes_lux_and_an_isolux_map(tmp_path):
+    from emitters.cli import main
+    out, png = tmp_path / "lux.csv", tmp_path / "isolux.png"
+    scene = os.path.join(SCENES, "area_rect_lambert.xml")
+    assert main(["illuminance", scene, "--plane", "z=0", "--extent=-2.4,-1.2,-1,1", "--grid", "7x5",
+                 "-o", str(out), "--png", str(png)]) == 0
+    rows = list(csv.DictReader(open(out)))
+    assert len(rows) == 35 and png.stat().st_size > 10_000
+    # Exact: the 0.8 x 0.4 panel at 1.6 m, L = 2386.41 cd/m²; the grid lies where the
+    # occluder above (0.15, 0.1, 0.8) shadows nothing.
+    panel = [np.array(v, float) for v in [(-.4, -.2, 1.6), (.4, -.2, 1.6), (.4, .2, 1.6), (-.4, .2, 1.6)]]
+    for row in rows:
+        p = np.array([float(row["x_m"]), float(row["y_m"]), float(row["z_m"])])
+        assert float(row["lux"]) == pytest.approx(lambert_polygon(2386.41, panel, p, (0, 0, 1)), rel=0.005)
+    assert main(["illuminance", scene, "--grid", "3"]) == 2
