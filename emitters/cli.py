@@ -123,7 +123,8 @@ def _compare(args):
     a, b = read_image(args.a), read_image(args.b)
     if a.shape != b.shape:
         raise ValueError(f"images differ in size: {args.a} is {a.shape}, {args.b} is {b.shape}")
-    values = {name: fn(a, b) for name, fn in METRICS.items()}
+    names = ["relmse", "psnr"] + (["flip"] if args.metric == "flip" or args.flip else [])
+    values = {name: METRICS[name](a, b) for name in names}
     for name, value in values.items():
         print(f"{name}: {value:.6g}")
     if args.heatmap:
@@ -139,10 +140,11 @@ def _compare(args):
 
 
 def _compare_parser(sub):
-    p = sub.add_parser("compare", help="compare two images (EXR): relative MSE, PSNR, heatmap")
+    p = sub.add_parser("compare", help="compare two images (EXR): relative MSE, PSNR, FLIP, heatmap")
     p.add_argument("a")
     p.add_argument("b", help="the reference")
-    p.add_argument("--metric", choices=["relmse", "psnr"], default="relmse", help="metric tested by --max")
+    p.add_argument("--metric", choices=["relmse", "psnr", "flip"], default="relmse", help="metric tested by --max")
+    p.add_argument("--flip", action="store_true", help="also print the mean HDR-FLIP")
     p.add_argument("--heatmap", help="write a difference heatmap PNG with a colour bar")
     p.add_argument("--max", type=float, help="exit 1 when the metric is worse than this (psnr: lower)")
     p.set_defaults(run=_compare)
@@ -151,20 +153,34 @@ def _compare_parser(sub):
 def _plot(args):
     import os
     import photometry
-    from .plots import polar_plot
+    from .plots import isolux_floor, polar_plot, solid_plot
     model = photometry.load(args.file)
-    if not args.polar:
-        raise ValueError("nothing to plot: give --polar OUT.png")
-    os.makedirs(os.path.dirname(os.path.abspath(args.polar)), exist_ok=True)
-    polar_plot(model, args.polar, title=f"{os.path.basename(args.file)}: candela")
-    print(f"polar curves -> {args.polar}")
+    if not (args.polar or args.solid or args.isolux):
+        raise ValueError("nothing to plot: give --polar, --solid and/or --isolux OUT.png")
+    name = os.path.basename(args.file)
+    for out in (args.polar, args.solid, args.isolux):
+        if out:
+            os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    if args.polar:
+        polar_plot(model, args.polar, title=f"{name}: candela")
+        print(f"polar curves -> {args.polar}")
+    solid = model.reconstruct() if (args.solid or args.isolux) else None
+    if args.solid:
+        solid_plot(solid, args.solid, title=f"{name}: photometric solid (reconstruction)")
+        print(f"photometric solid -> {args.solid}")
+    if args.isolux:
+        isolux_floor(solid, args.isolux, height=args.height, title=f"{name} aimed down, {args.height:g} m above the floor")
+        print(f"isolux map -> {args.isolux}")
     return 0
 
 
 def _plot_parser(sub):
-    p = sub.add_parser("plot", help="plot a luminaire file (polar candela curves)")
+    p = sub.add_parser("plot", help="plot a luminaire file: polar curves, photometric solid, isolux map")
     p.add_argument("file")
     p.add_argument("--polar", help="PNG of the C0-C180 and C90-C270 candela curves")
+    p.add_argument("--solid", help="PNG of the reconstructed photometric solid as a 3-D surface")
+    p.add_argument("--isolux", help="PNG of the isolux map of a floor under the luminaire (aimed down)")
+    p.add_argument("--height", type=float, default=3.0, help="mounting height above the floor for --isolux (m)")
     p.set_defaults(run=_plot)
 
 

@@ -25,7 +25,19 @@ def psnr(a, b):
     return float("inf") if mse == 0 else 10.0 * np.log10(peak * peak / mse)
 
 
-METRICS = {"relmse": relmse, "psnr": psnr}
+def flip(a, b):
+    """Mean HDR-FLIP (NVIDIA's perceptual difference, `flip-evaluator`) of linear RGB images;
+    0 for identical images."""
+    try:
+        import flip_evaluator
+    except ImportError:
+        raise ValueError("the flip metric needs the flip-evaluator package: pip install flip-evaluator") from None
+    rgb = lambda x: np.ascontiguousarray(np.repeat(x, 3, axis=-1) if x.shape[-1] == 1 else x[..., :3], dtype=np.float32)
+    _, mean, _ = flip_evaluator.evaluate(rgb(b), rgb(a), "HDR", applyMagma=False)
+    return float(mean)
+
+
+METRICS = {"relmse": relmse, "psnr": psnr, "flip": flip}
 
 
 def heatmap(a, b, out):

@@ -1,4 +1,5 @@
-"""Plots a user of photometric data expects: polar candela curves (as datasheets show them)."""
+"""Plots a user of photometric data expects: polar candela curves (as datasheets show them),
+the reconstructed photometric solid as a surface, and the isolux map of a floor."""
 
 import numpy as np
 
@@ -38,3 +39,46 @@ def polar_plot(model, out, title=None):
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     return angle, a, b
+
+
+def solid_plot(solid, out, title=None, n_theta=91, n_phi=181):
+    """The photometric solid r(ω) = I(ω)·ω as a surface coloured by candela, nadir down."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    th = np.linspace(0.0, np.pi, n_theta)
+    ph = np.linspace(-np.pi, np.pi, n_phi)
+    T, P = np.meshgrid(th, ph, indexing="ij")
+    d = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1)
+    cd = np.maximum(np.asarray(solid.evaluate(d.reshape(-1, 3)), dtype=np.float64).reshape(T.shape), 0.0)
+    x, y, z = cd * d[..., 0], cd * d[..., 1], -cd * d[..., 2]       # nadir (local +Z) drawn downwards
+    top = max(float(cd.max()), 1e-30)
+    fig = plt.figure(figsize=(6, 5.6))
+    ax = fig.add_subplot(projection="3d")
+    ax.plot_surface(x, y, z, facecolors=plt.cm.viridis(cd / top), rstride=1, cstride=1, linewidth=0, shade=False)
+    lim = top
+    ax.set_xlim(-lim, lim), ax.set_ylim(-lim, lim), ax.set_zlim(-lim, lim)
+    ax.set_box_aspect((1, 1, 1))
+    ax.set_xlabel("C0 (local +X), cd"), ax.set_ylabel("C270 (local +Y), cd"), ax.set_zlabel("up (−nadir), cd")
+    mappable = plt.cm.ScalarMappable(cmap="viridis", norm=plt.Normalize(0, top))
+    fig.colorbar(mappable, ax=ax, shrink=0.6, label="candela")
+    ax.set_title(title or "photometric solid", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+    return cd
+
+
+def isolux_floor(solid, out, height=3.0, title="", n=101, half_width=None):
+    """Isolux map of a floor `height` below the luminaire aimed straight down (point source,
+    E = I cos / d²), in the luminaire's x (C0) and y (C270) axes; returns (x, y, lux)."""
+    from .illuminance import isolux_png
+    half = half_width or 2.0 * height
+    x = np.linspace(-half, half, n)
+    X, Y = np.meshgrid(x, x, indexing="xy")
+    d = np.sqrt(X * X + Y * Y + height * height)
+    dirs = np.stack([X / d, Y / d, height / d], -1).reshape(-1, 3)
+    lux = np.asarray(solid.evaluate(dirs), dtype=np.float64).reshape(X.shape) * (height / d) / d ** 2
+    lux = np.maximum(lux, 0.0)
+    isolux_png(out, x, x, lux, labels=("luminaire x, C0 (m)", "luminaire y, C270 (m)"), title=title)
+    return x, x, lux

@@ -2,12 +2,14 @@
      photometric render scenes/area_disk_lambert.xml -o out/area_disk_lambert.exr -->
 <scene version="3.0.0">
     <default name="spp" value="64"/>
+    <default name="sampler" value="independent"/>
+    <default name="scale" value="1"/>
     <default name="res" value="320"/>
     <integrator type="path"><integer name="max_depth" value="3"/></integrator>
     <sensor type="perspective">
         <float name="fov" value="50"/>
         <transform name="to_world"><lookat origin="0, -4.0, 1.25" target="0, 0.3, 0.75" up="0, 0, 1"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <sampler type="$sampler"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm"><integer name="width" value="$res"/><integer name="height" value="$res"/></film>
     </sensor>
     <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.6, 0.6, 0.6"/></bsdf>
@@ -26,6 +28,7 @@
     <shape type="disk">
         <transform name="to_world"><scale value="0.25"/><rotate x="1" angle="180"/><translate z="1.6"/></transform>
         <emitter type="photometric_area">
+            <float name="scale" value="$scale"/>
             <!-- L = flux / (pi A) = 306.652 / (pi 0.19635) -->
             <float name="radiance" value="497.13"/>
         </emitter>

@@ -2,13 +2,15 @@
      photometric render scenes/point_photometric.xml -o out/point_photometric.exr -->
 <scene version="3.0.0">
     <default name="spp" value="64"/>
+    <default name="sampler" value="independent"/>
+    <default name="scale" value="1"/>
     <default name="res" value="400"/>
     <default name="luminaire" value="luminaires/wallwasher.ies"/>
     <integrator type="path"><integer name="max_depth" value="3"/></integrator>
     <sensor type="perspective">
         <float name="fov" value="55"/>
         <transform name="to_world"><lookat origin="0, -4.2, 2.6" target="0, 0.4, 0.6" up="0, 0, 1"/></transform>
-        <sampler type="independent"><integer name="sample_count" value="$spp"/></sampler>
+        <sampler type="$sampler"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm"><integer name="width" value="$res"/><integer name="height" value="$res"/></film>
     </sensor>
     <bsdf type="diffuse" id="white"><rgb name="reflectance" value="0.6, 0.6, 0.6"/></bsdf>
@@ -26,6 +28,7 @@
     </shape>
     <!-- up = +X puts the luminaire's C = 0° plane (local +X) towards world +Y, the back wall -->
     <emitter type="photometric_point">
+            <float name="scale" value="$scale"/>
         <string name="filename" value="$luminaire"/>
         <transform name="to_world"><lookat origin="0, 0.6, 2.2" target="0, 0.6, 0" up="1, 0, 0"/></transform>
     </emitter>

@@ -67,3 +67,33 @@ def test_polar_curves_follow_the_c_planes(tmp_path):
     r = subprocess.run([sys.executable, "-m", "emitters.cli", "plot", os.path.join(SCENES, "luminaires", "wallwasher.ies"),
                         "--polar", str(out)], capture_output=True, text=True)
     assert r.returncode == 0 and out.stat().st_size > 5000
+
+
+def test_flip_metric_is_zero_for_equal_images_and_grows_with_the_difference(tmp_path):
+    from emitters.compare import flip
+    rng = np.random.default_rng(1)
+    ref = rng.random((32, 32, 3)) + 0.2
+    assert flip(ref, ref) == 0.0
+    small, large = flip(1.02 * ref, ref), flip(1.5 * ref, ref)
+    assert 0.0 < small < large < 1.0
+    write(tmp_path / "ref.exr", ref)
+    write(tmp_path / "big.exr", 1.5 * ref)
+    r = run(tmp_path / "big.exr", tmp_path / "ref.exr", "--metric", "flip", "--max", "0.01")
+    assert r.returncode == 1 and "flip:" in r.stdout
+
+
+def test_plot_solid_and_isolux(tmp_path):
+    import photometry
+    from emitters.cli import main
+    from emitters.plots import isolux_floor
+    from conftest import SCENES
+    lum = f"{SCENES}/luminaires/spot.ies"
+    out = [tmp_path / n for n in ("polar.png", "solid.png", "isolux.png")]
+    assert main(["plot", lum, "--polar", str(out[0]), "--solid", str(out[1]), "--isolux", str(out[2])]) == 0
+    assert all(p.stat().st_size > 10_000 for p in out)
+    # The isolux map is the point-source illuminance: at the foot point, I(nadir) / H².
+    solid = photometry.load(lum).reconstruct()
+    x, y, lux = isolux_floor(solid, tmp_path / "h2.png", height=2.0, n=51)
+    nadir = float(np.asarray(solid.evaluate(np.array([[0.0, 0.0, 1.0]])))[0])
+    assert lux[25, 25] == pytest.approx(nadir / 4.0, rel=1e-6)
+    assert main(["plot", lum]) == 2

@@ -1,0 +1,53 @@
+"""Regression images: every scene in scenes/ against its reference in tests/references/,
+with tolerances derived from the measured noise (scripts/make_references.py, which also
+regenerates them on purpose). A 1 % change of a luminaire's scale fails; another seed passes."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+import emitters
+import mitsuba as mi
+from conftest import SCENES
+from emitters.regression import statistics
+
+REFS = os.path.join(os.path.dirname(__file__), "references")
+TOLERANCES = json.load(open(os.path.join(REFS, "tolerances.json")))
+NAMES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
+
+
+@pytest.fixture(autouse=True)
+def rgb():
+    mi.set_variant("llvm_ad_rgb")
+    emitters.register()
+
+
+def render(name, seed, **params):
+    t = TOLERANCES[name]
+    scene = mi.load_file(os.path.join(SCENES, name), res=t["res"], sampler=t["sampler"], **params)
+    return np.array(mi.render(scene, spp=t["spp"], seed=seed))
+
+
+def check(name, img):
+    ref = np.array(mi.Bitmap(os.path.join(REFS, name.replace(".xml", ".exr"))))
+    mean, block = statistics(img, ref)
+    t = TOLERANCES[name]
+    return abs(mean) < t["mean_tol"] and block < t["block_relmse_tol"], mean, block
+
+
+def test_every_scene_has_a_reference():
+    assert sorted(TOLERANCES) == NAMES
+    for name in NAMES:
+        assert TOLERANCES[name]["mean_tol"] < 0.01      # a 1 % change is always past it
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_scene_matches_reference_and_a_one_percent_change_fails(name):
+    ok, mean, block = check(name, render(name, seed=1000))
+    assert ok, f"{name}: mean {mean:+.4%}, block relmse {block:.3g} vs {TOLERANCES[name]}"
+    ok, mean, _ = check(name, render(name, seed=1001))               # another seed: still passes
+    assert ok, f"{name}, seed 1001: mean {mean:+.4%}"
+    ok, mean, _ = check(name, render(name, seed=1000, scale="1.01"))  # the luminaire 1 % brighter
+    assert not ok and mean > 0.005, f"{name}: a 1 % brighter luminaire went unnoticed (mean {mean:+.4%})"
