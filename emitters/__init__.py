@@ -19,8 +19,9 @@ def register():
     if variant is None:
         raise RuntimeError("call mi.set_variant(...) before emitters.register()")
     if variant not in _REGISTERED:
-        from . import area, direct, point
-        classes = {"photometric_point": point.define(mi, dr), "photometric_area": area.define(mi, dr)}
+        from . import area, cylinder, direct, point
+        classes = {"photometric_point": point.define(mi, dr), "photometric_area": area.define(mi, dr),
+                   "photometric_cylinder": cylinder.define(mi, dr)}
         for name, cls in classes.items():
             mi.register_emitter(name, cls)
         integrator = direct.define(mi, dr)

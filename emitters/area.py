@@ -51,7 +51,7 @@ import photometry
 
 
 def define(mi, dr):
-    from .common import DirectionSampler, load_solid, luminaire_frame, reconstruction_settings, rotate
+    from .common import DirectionSampler, load_solid, luminaire_frame, offset_origin, reconstruction_settings, rotate
     from .point import spectral_tools
     from .subdivision import PlanarSource
 
@@ -229,7 +229,8 @@ def define(mi, dr):
                 cap = dr.minimum(1.0, cos_s / self.grazing_cos)
                 value = self.solid.evaluate(local) * cap * dr.select((pdf > 0) & (cos_s > 0), dr.rcp(pdf), 0.0)
                 weight = weight * (self.scale * value)
-            ray = mi.Ray3f(p, dr.normalize(self._to_world(local)), time, wavelengths)
+            d = dr.normalize(self._to_world(local))
+            ray = mi.Ray3f(offset_origin(mi, dr, p, src._vec(src.n), d), d, time, wavelengths)
             return ray, dr.select(active, weight, 0.0)
 
         def sample_wavelengths(self, si, sample, active=True):

@@ -51,6 +51,15 @@ def rotate(mi, dr, rows, w):
                          for i in range(3)])
 
 
+def offset_origin(mi, dr, p, n, d):
+    """A ray origin on a surface moved off it along the normal, to the side of d, as
+    Mitsuba's spawn_ray does, so the ray does not hit its own emitter at distance 0."""
+    import drjit as _dr
+    scale = (1.0 + _dr.max(_dr.abs(mi.Vector3f(p)))) * mi.math.RayEpsilon
+    side = _dr.select(_dr.dot(n, d) >= 0, 1.0, -1.0)
+    return mi.Point3f(mi.Vector3f(p) + mi.Vector3f(n) * (scale * side))
+
+
 def resolve(filename):
     import mitsuba as mi
     path = str(mi.file_resolver().resolve(filename))

@@ -32,6 +32,15 @@ from photometry import PhotometryError
 SPLITS = {"midpoint": 0, "solid_angle": 3}
 
 
+def normalised_fit(values):
+    """Corner values scaled to a maximum of 1 and floored at 0.1 (the density stays positive
+    everywhere, and the linear warps' squares cannot underflow in float32); all ones when
+    every corner is zero."""
+    top = dr.maximum(dr.maximum(values[0], values[1]), dr.maximum(values[2], values[3]))
+    scale = dr.select(top > 0, dr.rcp(top), 0.0)
+    return [dr.maximum(v * scale, 0.1) for v in values]
+
+
 class PlanarSource:
     """World-space parametrisation of a rectangle or disk shape, and its bintree."""
 
@@ -263,9 +272,7 @@ class PlanarSource:
             inv = dr.rsqrt(dr.squared_norm(q))
             cos_r = dr.select(has_normal, dr.maximum(dr.dot(nr, q) * inv, 0.0), 1.0)
             values.append(cos_r * inv * inv)     # h is common to all corners
-        top = dr.maximum(dr.maximum(values[0], values[1]), dr.maximum(values[2], values[3]))
-        floor = dr.maximum(0.1 * top, 1e-30)
-        return [dr.maximum(v, floor) for v in values]
+        return normalised_fit(values)
 
     @staticmethod
     def _sample_linear(xi, a, b):

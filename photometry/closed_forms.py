@@ -57,3 +57,14 @@ def occluded_rectangle(L, source, occluder, r):
     if ix0 >= ix1 or iy0 >= iy1:
         return full
     return full - lambert_polygon(L, rect_verts(ix0, ix1, iy0, iy1, zs), r, (0, 0, 1))
+
+
+def cylinder_end_factor(H, L):
+    """Configuration factor from a plane element to a finite cylinder (radius r, length ℓ):
+    the element lies in the plane of one end at distance h from the axis, its normal
+    perpendicular to the axis; H = h/r, L = ℓ/r (REFERENCE.md; H = 2, L = 1 gives 0.194682).
+    E = π L_e F for a cylinder of radiance L_e."""
+    X, Y = (1 + H) ** 2 + L ** 2, (1 - H) ** 2 + L ** 2
+    return (math.atan(L / math.sqrt(H * H - 1)) / (math.pi * H)
+            + L / math.pi * ((X - 2 * H) / (H * math.sqrt(X * Y)) * math.atan(math.sqrt(X * (H - 1) / (Y * (H + 1))))
+                             - math.atan(math.sqrt((H - 1) / (H + 1))) / H))

@@ -1,0 +1,496 @@
+"""``photometric_cylinder``: a tube luminaire (fluorescent or LED tube), Lambertian or photometric.
+
+Nest it in a Mitsuba ``cylinder`` shape (radius R, axis p0 → p1 of length ℓ); the tube's
+outer surface emits, and with ``caps`` its two ends emit as disks.
+
+Parameters
+----------
+filename : string, optional
+    IES LM-63 or EULUMDAT file. Without it the tube is Lambertian with ``radiance``.
+radiance : float | rgb | spectrum, default 1
+    Lambertian radiance in cd/m² (used when there is no file).
+intensity, scale, tilt_deg, levels, tolerance, mode_solid, method, resolution
+    As for ``photometric_point`` (the reconstruction's ``mode`` is called ``mode_solid`` here).
+caps : bool, default false
+    The ends emit as disks of the same radiance. Mitsuba's cylinder is an open tube: the
+    caps are not geometry, so they light the scene but are not seen, and their light
+    samples are marked delta (no MIS: no BSDF ray can find them).
+mode : string, default "exact"
+    ``"exact"``: the part of the true cylinder visible from the receiver is sampled through
+    a solid-angle bintree over (φ, axial position), with an exact pdf (unbiased with MIS).
+    ``"planar"``: the published approximation, a 2R × ℓ rectangle through the axis facing the
+    receiver (the light samples end on the tube surface so shadow rays are not blocked by it).
+threshold_sr, max_depth, point_ratio, grazing_cos
+    As for ``photometric_area``; sizes are those of the tube (far field beyond
+    ``point_ratio`` × max(2R, ℓ)).
+
+Frame: the luminaire's C = 0° direction (local +X) is the tube axis p0 → p1 (LM-63: the 0°
+plane is parallel to the lamps), its nadir (γ = 0, local +Z) is the cylinder's local +X, and
+C = 90° (local −Y) is the cylinder's local +Y. Aim the nadir by rotating the cylinder about
+its axis (docs/cylinder_frame.png).
+
+Photometric radiance is uniform over the tube: L(ω) = I(ω) / A(ω) with the projected area
+A(ω) = 2Rℓ sin ψ (+ πR² |cos ψ| with caps), ψ the angle between ω and the axis; without caps
+A is floored at 2Rℓ·grazing_cos along the axis, so nothing diverges.
+"""
+
+import math
+
+import numpy as np
+
+import photometry
+
+
+def define(mi, dr):
+    from .common import DirectionSampler, load_solid, offset_origin, reconstruction_settings, rotate
+    from .point import spectral_tools
+    from .subdivision import PlanarSource, normalised_fit
+
+    shifted = spectral_tools(mi, dr)
+    TWO_PI = 2.0 * math.pi
+
+    def vec(x):
+        return mi.Vector3f(*[float(c) for c in x])
+
+    class Tube:
+        """World geometry of the tube and its per-receiver bintree over (s, t) ∈ [0, 1]²."""
+
+        def __init__(self, c0, A, e1, e2, settings, planar):
+            self.c0, self.A = c0, A
+            self.length = float(np.linalg.norm(A))
+            self.R = float(np.linalg.norm(e1))
+            self.a = A / self.length
+            self.e1 = e1 / self.R
+            self.e2 = np.cross(self.a, self.e1)
+            self.planar = planar
+            self.threshold = settings["threshold_sr"]
+            self.max_depth = settings["max_depth"]
+            self.point_ratio = settings["point_ratio"]
+            self.size = max(2 * self.R, self.length)
+            self.side_area = TWO_PI * self.R * self.length
+
+        # -- per-receiver frame ----------------------------------------------------
+        def context(self, r, nr):
+            w = mi.Vector3f(r) - vec(self.c0)
+            axial = dr.dot(w, vec(self.a))
+            q = w - vec(self.a) * axial
+            rho = dr.norm(q)
+            phi_r = dr.atan2(dr.dot(q, vec(self.e2)), dr.dot(q, vec(self.e1)))
+            q_hat = q / dr.maximum(rho, 1e-30)
+            b_hat = dr.cross(vec(self.a), q_hat)
+            half = dr.safe_acos(dr.minimum(self.R / dr.maximum(rho, 1e-30), 1.0))
+            return {"r": mi.Vector3f(r), "nr": mi.Vector3f(nr), "rel": vec(self.c0) - mi.Vector3f(r),
+                    "phi0": phi_r - half, "half": half, "q_hat": q_hat, "b_hat": b_hat,
+                    "outside": rho > self.R * (1 + 1e-6)}
+
+        def point(self, ctx, s, t):
+            """Surface point (relative to the receiver) and its normal."""
+            if self.planar:
+                return (ctx["rel"] + vec(self.A) * t + ctx["b_hat"] * ((2 * s - 1) * self.R)), ctx["q_hat"]
+            phi = ctx["phi0"] + 2 * ctx["half"] * s
+            sn, cs = dr.sincos(phi)
+            normal = vec(self.e1) * cs + vec(self.e2) * sn
+            return ctx["rel"] + vec(self.A) * t + normal * self.R, normal
+
+        def leaf_area(self, ctx, s0, s1, t0, t1):
+            width = 2 * self.R if self.planar else 2 * ctx["half"] * self.R
+            return width * (s1 - s0) * self.length * (t1 - t0)
+
+        def _chord(self, ctx, s0, s1, t0, t1):
+            return [self.point(ctx, s, t)[0] for s, t in ((s0, t0), (s1, t0), (s1, t1), (s0, t1))]
+
+        @staticmethod
+        def _triangle(a, b, c):
+            num = dr.abs(dr.dot(a, dr.cross(b - a, c - a)))
+            la, lb, lc = dr.norm(a), dr.norm(b), dr.norm(c)
+            den = la * lb * lc + dr.dot(a, b) * lc + dr.dot(a, c) * lb + dr.dot(b, c) * la
+            return 2.0 * dr.atan2(num, den)
+
+        def solid_angle(self, ctx, s0, s1, t0, t1):
+            """Solid angle of the element's chord rectangle (the element itself in planar mode)."""
+            p = self._chord(ctx, s0, s1, t0, t1)
+            return self._triangle(p[0], p[1], p[2]) + self._triangle(p[0], p[2], p[3])
+
+        def weight(self, ctx, omega, s0, s1, t0, t1):
+            c, _ = self.point(ctx, 0.5 * (s0 + s1), 0.5 * (t0 + t1))
+            dist = dr.norm(c)
+            p = self._chord(ctx, s0, s1, t0, t1)
+            half_diag = 0.5 * dr.norm(p[2] - p[0])
+            cos_r = dr.maximum(dr.dot(ctx["nr"], c) / dist, 0.1 * dr.minimum(half_diag / dist, 1.0))
+            has_normal = dr.squared_norm(ctx["nr"]) > 0
+            return omega * dr.select(has_normal, dr.clip(cos_r, 1e-4, 1.0), 1.0)
+
+        def is_leaf(self, ctx, omega, s0, s1, t0, t1, depth):
+            p = self._chord(ctx, s0, s1, t0, t1)
+            size = dr.maximum(dr.norm(p[1] - p[0]), self.length * (t1 - t0))
+            c, _ = self.point(ctx, 0.5 * (s0 + s1), 0.5 * (t0 + t1))
+            small = size * self.point_ratio < dr.norm(c)
+            return (depth >= self.max_depth) | ((depth == 0) & small) | (small & (omega < self.threshold))
+
+        def descend(self, ctx, xi=None, target=None, active=True):
+            """As PlanarSource.descend, over (s, t), midpoint cuts of the longer chord side."""
+            zero, one = mi.Float(0.0), mi.Float(1.0)
+            x = mi.Float(xi[0] if xi is not None else 0.5)
+            y = mi.Float(xi[1] if xi is not None else 0.5)
+            ts = mi.Float(target[0] if target is not None else 0.0)
+            tt = mi.Float(target[1] if target is not None else 0.0)
+            sampling = xi is not None
+            go = mi.Bool(active) & ctx["outside"] & ~self.is_leaf(ctx, mi.Float(0.0), zero, one, zero, one,
+                                                                  mi.UInt32(0))
+
+            def body(go, s0, s1, t0, t1, prob, depth, x, y):
+                p = self._chord(ctx, s0, s1, t0, t1)
+                along_s = dr.norm(p[1] - p[0]) >= self.length * (t1 - t0)
+                sm, tm = 0.5 * (s0 + s1), 0.5 * (t0 + t1)
+                lo = (s0, dr.select(along_s, sm, s1), t0, dr.select(along_s, t1, tm))
+                hi = (dr.select(along_s, sm, s0), s1, dr.select(along_s, t0, tm), t1)
+                om_lo, om_hi = self.solid_angle(ctx, *lo), self.solid_angle(ctx, *hi)
+                w_lo, w_hi = self.weight(ctx, om_lo, *lo), self.weight(ctx, om_hi, *hi)
+                total = w_lo + w_hi
+                p_lo = dr.clip(dr.select(total > 0, w_lo / dr.maximum(total, 1e-38), 0.5), 1e-6, 1.0 - 1e-6)
+                if sampling:
+                    use_x = (depth & 1) == 0
+                    z = dr.select(use_x, x, y)
+                    take_lo = z < p_lo
+                    z = dr.clip(dr.select(take_lo, z / p_lo, (z - p_lo) / (1.0 - p_lo)), 0.0, 0.99999994)
+                    x, y = dr.select(use_x, z, x), dr.select(use_x, y, z)
+                else:
+                    take_lo = dr.select(along_s, ts < sm, tt < tm)
+                prob *= dr.select(take_lo, p_lo, 1.0 - p_lo)
+                s0, s1 = dr.select(take_lo, lo[0], hi[0]), dr.select(take_lo, lo[1], hi[1])
+                t0, t1 = dr.select(take_lo, lo[2], hi[2]), dr.select(take_lo, lo[3], hi[3])
+                omega = dr.select(take_lo, om_lo, om_hi)
+                depth += 1
+                go = ~self.is_leaf(ctx, omega, s0, s1, t0, t1, depth)
+                return go, s0, s1, t0, t1, prob, depth, x, y
+
+            state = dr.while_loop(state=(go, mi.Float(zero), mi.Float(one), mi.Float(zero), mi.Float(one),
+                                         mi.Float(1.0), mi.UInt32(0), x, y),
+                                  cond=lambda go, *_: go, body=body,
+                                  labels=("go", "s0", "s1", "t0", "t1", "prob", "depth", "x", "y"))
+            return state[1:]
+
+        def corner_fit(self, ctx, s0, s1, t0, t1, depth):
+            """Bilinear fit of cos α cos θ / d² at the leaf's corners (uniform for a root leaf)."""
+            def fit(s0, s1, t0, t1):
+                values = []
+                for s, t in ((s0, t0), (s1, t0), (s0, t1), (s1, t1)):
+                    p, n = self.point(ctx, s, t)
+                    inv = dr.rsqrt(dr.squared_norm(p))
+                    has_normal = dr.squared_norm(ctx["nr"]) > 0
+                    cos_r = dr.select(has_normal, dr.maximum(dr.dot(ctx["nr"], p) * inv, 0.0), 1.0)
+                    values.append(cos_r * dr.maximum(-dr.dot(n, p) * inv, 0.0) * inv * inv)
+                return tuple(normalised_fit(values))
+
+            def uniform(s0, s1, t0, t1):
+                one = mi.Float(1.0)
+                return one, one, one, one
+
+            return dr.if_stmt(args=(s0, s1, t0, t1), cond=depth > 0, true_fn=fit, false_fn=uniform,
+                              label="tube_fit")
+
+    class PhotometricCylinder(mi.Emitter):
+        def __init__(self, props):
+            super().__init__(props)
+            self.m_flags = mi.EmitterFlags.Surface
+            self.scale = mi.Float(props.get("scale", 1.0))
+            self.filename = props.get("filename", "")
+            self.caps = bool(props.get("caps", False))
+            self.mode = str(props.get("mode", "exact"))
+            if self.mode not in ("exact", "planar"):
+                raise photometry.PhotometryError(f"mode must be 'exact' or 'planar', got {self.mode!r}")
+            self.settings = {"threshold_sr": float(props.get("threshold_sr", 0.02)),
+                             "max_depth": int(props.get("max_depth", 20)),
+                             "point_ratio": float(props.get("point_ratio", 5.0))}
+            PlanarSource.check_settings(**self.settings)
+            self.grazing_cos = float(props.get("grazing_cos", 0.01))
+            if not 0 < self.grazing_cos <= 1:
+                raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {self.grazing_cos}")
+            if self.filename:
+                self.intensity = props.get_emissive_texture("intensity", 1.0)
+                settings = reconstruction_settings(props)
+                if "mode_solid" in props:
+                    settings["mode"] = str(props.get("mode_solid"))
+                else:
+                    settings["mode"] = "baked"
+                self.solid = load_solid(self.filename, tilt_deg=float(props.get("tilt_deg", 0.0)), **settings)
+                table = getattr(self.solid, "table", None)
+                if table is None:
+                    table = self.solid.baked((181, 361)).table
+                self.sampler = DirectionSampler(table, self.solid.frame)
+            else:
+                self.radiance = props.get_emissive_texture("radiance", 1.0)
+                self.solid = self.sampler = None
+            dr.make_opaque(self.scale)
+            self.tube = None
+
+        # -- geometry, read from the shape on first use ------------------------------
+        def _geo(self):
+            if self.tube is None:
+                shape = self.get_shape()
+                if shape.class_name() != "Cylinder":
+                    raise photometry.PhotometryError(
+                        f"photometric_cylinder must be nested in a cylinder shape, not {shape.class_name()}")
+                mat = mi.traverse(shape)["to_world"].matrix
+                m = np.array([[float(mat[i][j][0]) for j in range(4)] for i in range(4)])
+                lin = m[:3, :3]
+                e1, e2, A = lin[:, 0], lin[:, 1], lin[:, 2]
+                r1, r2 = np.linalg.norm(e1), np.linalg.norm(e2)
+                if not (r1 > 0 and abs(r1 - r2) <= 1e-5 * r1 and abs(np.dot(e1, e2)) <= 1e-5 * r1 * r2
+                        and abs(np.dot(e1, A)) <= 1e-5 * r1 * np.linalg.norm(A) and np.linalg.norm(A) > 0):
+                    raise photometry.PhotometryError(
+                        "photometric_cylinder needs a circular, unsheared cylinder (equal x/y scale, no shear)")
+                self.tube = Tube(m[:3, 3], A, e1, e2, self.settings, self.mode == "planar")
+                t = self.tube
+                self.frame_rows = np.stack([t.a, np.cross(t.e1, t.a), t.e1])     # world → luminaire
+                self.cap_sources = []
+                if self.caps:
+                    for center, normal in ((t.c0, -t.a), (t.c0 + t.A, t.a)):
+                        o = center - t.R * (t.e1 + t.e2)
+                        self.cap_sources.append(PlanarSource(o, 2 * t.R * t.e1, 2 * t.R * t.e2, normal, disk=True,
+                                                             **self.settings))
+            return self.tube
+
+        # -- radiance ----------------------------------------------------------------
+        def _projected_area(self, w):
+            t = self.tube
+            cos_psi = dr.dot(w, vec(t.a))
+            sin_psi = dr.safe_sqrt(1.0 - cos_psi * cos_psi)
+            side = 2 * t.R * t.length * dr.maximum(sin_psi, self.grazing_cos)
+            if self.caps:
+                side = 2 * t.R * t.length * sin_psi + math.pi * t.R * t.R * dr.abs(cos_psi)
+            return side
+
+        def _radiance(self, si, w, active):
+            """Radiance toward the unit world direction w (the same over the whole tube)."""
+            if self.solid is None:
+                return self.radiance.eval(si, active) * self.scale
+            candela = self.solid.evaluate(rotate(mi, dr, self.frame_rows, w))
+            return self.intensity.eval(si, active) * (self.scale * candela / self._projected_area(w))
+
+        def _si(self, wavelengths):
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.wavelengths = wavelengths
+            return si
+
+        # -- light sampling -------------------------------------------------------------
+        def _side_sample(self, ctx, xi):
+            t = self._geo()
+            s0, s1, t0, t1, prob, depth, x, y = t.descend(ctx, xi=xi)
+            f00, f10, f01, f11 = t.corner_fit(ctx, s0, s1, t0, t1, depth)
+            sv = PlanarSource._sample_linear(y, f00 + f10, f01 + f11)
+            su = PlanarSource._sample_linear(x, dr.lerp(f00, f01, sv), dr.lerp(f10, f11, sv))
+            fit = PlanarSource._bilinear_density(f00, f10, f01, f11, su, sv)
+            s, tt = dr.fma(s1 - s0, su, s0), dr.fma(t1 - t0, sv, t0)
+            rel, normal = t.point(ctx, s, tt)
+            density = prob * fit / t.leaf_area(ctx, s0, s1, t0, t1)
+            return rel, normal, density
+
+        def _side_pdf(self, ctx, rel):
+            """Area density of the side sampler at the point rel (from the receiver)."""
+            t = self.tube
+            if t.planar:
+                # The direction's point on the virtual rectangle through the axis.
+                d = rel
+                lam = dr.dot(ctx["rel"], ctx["q_hat"]) / dr.dot(d, ctx["q_hat"])
+                rel = d * lam
+            local = rel - ctx["rel"]
+            tt = dr.dot(local, vec(t.a)) / t.length
+            if t.planar:
+                s = 0.5 * (dr.dot(local, ctx["b_hat"]) / t.R + 1.0)
+            else:
+                phi = dr.atan2(dr.dot(local, vec(t.e2)), dr.dot(local, vec(t.e1)))
+                off = phi - ctx["phi0"]
+                off = off - TWO_PI * dr.floor(off / TWO_PI)
+                s = off / dr.maximum(2 * ctx["half"], 1e-30)
+            s0, s1, t0, t1, prob, depth, _, _ = t.descend(ctx, target=(s, tt))
+            f00, f10, f01, f11 = t.corner_fit(ctx, s0, s1, t0, t1, depth)
+            su = dr.clip((s - s0) / (s1 - s0), 0.0, 1.0)
+            sv = dr.clip((tt - t0) / (t1 - t0), 0.0, 1.0)
+            fit = PlanarSource._bilinear_density(f00, f10, f01, f11, su, sv)
+            return rel, prob * fit / t.leaf_area(ctx, s0, s1, t0, t1)
+
+        def _part_weights(self, ctx, it):
+            """Estimated contributions of the side and of each cap (for choosing one)."""
+            t = self.tube
+            om = t.solid_angle(ctx, mi.Float(0.0), mi.Float(1.0), mi.Float(0.0), mi.Float(1.0))
+            zero, one = mi.Float(0.0), mi.Float(1.0)
+            weights = [dr.select(ctx["outside"], t.weight(ctx, om, zero, one, zero, one), 0.0)]
+            for cap in self.cap_sources:
+                rel = cap._vec(cap.o) - mi.Vector3f(it.p)
+                h = cap.height(it.p)
+                omega = cap.root_solid_angle(rel, h) * (math.pi / 4)
+                zero, one = mi.Float(0.0), mi.Float(1.0)
+                weights.append(dr.select(h > 0, cap._weight(rel, mi.Vector3f(it.n), omega, zero, one, zero, one), 0.0))
+            return weights
+
+        def sample_direction(self, it, sample, active=True):
+            t = self._geo()
+            ctx = t.context(it.p, it.n)
+            weights = self._part_weights(ctx, it)
+            total = sum(weights[1:], weights[0])
+            x = mi.Float(sample.x)
+            rel, normal, density = self._side_sample(ctx, (x, mi.Float(sample.y))) if not self.cap_sources else (None,) * 3
+            is_cap = mi.Bool(False)
+            if self.cap_sources:
+                # Choose a part by its share, reusing sample.x, then sample it.
+                p_side = weights[0] / dr.maximum(total, 1e-38)
+                p_c0 = weights[1] / dr.maximum(total, 1e-38)
+                pick_side = x < p_side
+                pick_c0 = ~pick_side & (x < p_side + p_c0)
+                lo = dr.select(pick_side, 0.0, dr.select(pick_c0, p_side, p_side + p_c0))
+                width = dr.select(pick_side, p_side, dr.select(pick_c0, p_c0, 1.0 - p_side - p_c0))
+                x = dr.clip((x - lo) / dr.maximum(width, 1e-30), 0.0, 0.99999994)
+                rel, normal, density = self._side_sample(ctx, (x, mi.Float(sample.y)))
+                density *= p_side
+                for k, cap in enumerate(self.cap_sources):
+                    chosen = ~pick_side & (pick_c0 if k == 0 else ~pick_c0)
+                    u0, u1, v0, v1, prob, depth, xi = cap.descend(it.p, it.n, xi=(x, mi.Float(sample.y)), active=chosen)
+                    u, v, dens, inside = cap.sample_in_leaf(it.p, it.n, u0, u1, v0, v1, depth, xi)
+                    cap_rel = mi.Vector3f(cap.point(u, v) - it.p)
+                    share = p_c0 if k == 0 else 1.0 - p_side - p_c0
+                    rel = dr.select(chosen, cap_rel, rel)
+                    normal = dr.select(chosen, cap._vec(cap.n), normal)
+                    density = dr.select(chosen, dr.select(inside, prob * dens * share, 0.0), density)
+                    is_cap |= chosen
+            dist = dr.norm(rel)
+            w = rel / dist
+            cos_s = -dr.dot(w, normal)
+            ok = mi.Bool(active) & (density > 0) & (cos_s > 0) & (dist > 0) & (total > 0)
+            end_dist = dist
+            if t.planar:
+                end_dist = self._tube_hit(it.p, w, dist)
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = mi.Point3f(mi.Vector3f(it.p) + w * end_dist)
+            ds.n = mi.Normal3f(normal)
+            ds.uv = mi.Point2f(0.0)
+            ds.time = it.time
+            ds.pdf = dr.select(ok, density * dist * dist / cos_s, 0.0)
+            ds.delta = is_cap
+            ds.emitter = mi.EmitterPtr(self)
+            ds.d = w
+            ds.dist = end_dist
+            radiance = self._radiance(self._si(it.wavelengths), -w, ok)
+            weight = radiance * cos_s / dr.maximum(density * dist * dist, 1e-30)
+            return ds, dr.select(ok, weight, 0.0)
+
+        def _tube_hit(self, p, w, fallback):
+            """Distance along w from p to the tube's surface (planar mode's shadow-ray end)."""
+            t = self.tube
+            o = mi.Vector3f(p) - vec(t.c0)
+            o_perp = o - vec(t.a) * dr.dot(o, vec(t.a))
+            w_perp = w - vec(t.a) * dr.dot(w, vec(t.a))
+            A = dr.squared_norm(w_perp)
+            B = dr.dot(o_perp, w_perp)
+            C = dr.squared_norm(o_perp) - t.R * t.R
+            disc = B * B - A * C
+            hit = (-B - dr.safe_sqrt(disc)) / dr.maximum(A, 1e-30)
+            return dr.select((disc > 0) & (hit > 0) & (hit < fallback), hit, fallback)
+
+        def pdf_direction(self, it, ds, active=True):
+            """BSDF rays only ever hit the side (the caps are no geometry)."""
+            t = self._geo()
+            ctx = t.context(it.p, it.n)
+            rel = mi.Vector3f(ds.p - it.p)
+            rel, density = self._side_pdf(ctx, rel)
+            if self.cap_sources:
+                weights = self._part_weights(ctx, it)
+                total = sum(weights[1:], weights[0])
+                density *= weights[0] / dr.maximum(total, 1e-38)
+            dist2 = dr.squared_norm(rel)
+            w = rel * dr.rsqrt(dist2)
+            if t.planar:
+                cos_s = dr.abs(dr.dot(w, ctx["q_hat"]))
+            else:
+                local = rel - ctx["rel"]
+                radial = local - vec(t.a) * dr.dot(local, vec(t.a))
+                cos_s = -dr.dot(w, radial / t.R)
+            ok = mi.Bool(active) & ctx["outside"] & (cos_s > 0)
+            return dr.select(ok, density * dist2 / dr.maximum(cos_s, 1e-30), 0.0)
+
+        def eval_direction(self, it, ds, active=True):
+            return dr.select(active & (dr.dot(ds.d, ds.n) < 0), self._radiance(self._si(it.wavelengths), -ds.d, active), 0.0)
+
+        def eval(self, si, active=True):
+            self._geo()
+            front = mi.Frame3f.cos_theta(si.wi) > 0
+            return dr.select(active & front, self._radiance(si, si.to_world(si.wi), active), 0.0)
+
+        # -- emission sampling ---------------------------------------------------------
+        def _surface_point(self, sample, with_caps):
+            """A point uniform by area on the side (and the caps), its normal, and the area."""
+            t = self._geo()
+            area = t.side_area + (2 * math.pi * t.R * t.R if with_caps else 0.0)
+            x = mi.Float(sample.x)
+            phi = TWO_PI * mi.Float(sample.y)
+            sn, cs = dr.sincos(phi)
+            radial = vec(t.e1) * cs + vec(t.e2) * sn
+            if not with_caps:
+                return mi.Point3f(vec(t.c0) + vec(t.A) * x + radial * t.R), radial, area
+            side_share = t.side_area / area
+            on_side = x < side_share
+            xs = x / side_share
+            xc = (x - side_share) / (1 - side_share)
+            top = xc >= 0.5
+            rr = t.R * dr.sqrt(dr.select(top, 2 * xc - 1, 2 * xc))
+            p_side = vec(t.c0) + vec(t.A) * xs + radial * t.R
+            p_cap = vec(t.c0) + vec(t.A) * dr.select(top, 1.0, 0.0) + radial * rr
+            n_cap = vec(t.a) * dr.select(top, 1.0, -1.0)
+            return (mi.Point3f(dr.select(on_side, p_side, p_cap)), dr.select(on_side, radial, n_cap), area)
+
+        def sample_position(self, time, sample, active=True):
+            p, n, area = self._surface_point(sample, with_caps=False)      # what the camera can see
+            ps = dr.zeros(mi.PositionSample3f)
+            ps.p, ps.n, ps.time = p, mi.Normal3f(n), time
+            ps.pdf = mi.Float(1.0 / area)
+            ps.delta = mi.Bool(False)
+            return ps, dr.select(active, mi.Float(area), 0.0)
+
+        def pdf_position(self, ps, active=True):
+            return dr.select(active, mi.Float(1.0 / self._geo().side_area), 0.0)
+
+        def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
+            p, n, area = self._surface_point(spatial_sample, with_caps=bool(self.caps))
+            texture = self.radiance if self.solid is None else self.intensity
+            wavelengths, weight = texture.sample_spectrum(self._si(dr.zeros(mi.SurfaceInteraction3f).wavelengths),
+                                                          shifted(wavelength_sample), active)
+            if self.solid is None:
+                d = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(direction_sample))
+                weight = weight * (self.scale * math.pi * area)
+            else:
+                local, pdf = self.sampler.sample(direction_sample)
+                d = dr.normalize(rotate(mi, dr, self.frame_rows.T, local))
+                cos_s = dr.dot(d, n)
+                candela = self.solid.evaluate(local)
+                value = candela / self._projected_area(d) * dr.maximum(cos_s, 0.0) * area
+                weight = weight * (self.scale * dr.select(pdf > 0, value / pdf, 0.0))
+            return mi.Ray3f(offset_origin(mi, dr, p, n, d), d, time, wavelengths), dr.select(active, weight, 0.0)
+
+        def sample_wavelengths(self, si, sample, active=True):
+            """Wavelengths and the radiance toward world-space ``si.wi`` (ptracer)."""
+            self._geo()
+            texture = self.radiance if self.solid is None else self.intensity
+            wavelengths, weight = texture.sample_spectrum(si, shifted(sample), active)
+            if self.solid is None:
+                return wavelengths, weight * self.scale
+            norm2 = dr.squared_norm(si.wi)
+            w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))
+            candela = self.solid.evaluate(rotate(mi, dr, self.frame_rows, w))
+            return wavelengths, weight * self.scale * dr.select(norm2 > 0, candela / self._projected_area(w), 0.0)
+
+        def bbox(self):
+            return self.get_shape().bbox()
+
+        def traverse(self, callback):
+            callback.put("scale", self.scale, mi.ParamFlags.Differentiable)
+            texture = self.radiance if self.solid is None else self.intensity
+            callback.put("radiance" if self.solid is None else "intensity", texture, mi.ParamFlags.Differentiable)
+
+        def parameters_changed(self, keys):
+            dr.make_opaque(self.scale)
+
+        def to_string(self):
+            return (f"PhotometricCylinder[filename=\"{self.filename or 'Lambertian'}\", mode={self.mode}, "
+                    f"caps={self.caps}]")
+
+    return PhotometricCylinder
