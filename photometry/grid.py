@@ -22,9 +22,18 @@ def check_angles(angles, what, lo, hi, path, line):
     return a
 
 
-def check_candela(candela, path, warnings):
-    """Warn on negative (clamped to zero) or all-zero intensities."""
+MAX_CANDELA = 1e15      # searchlights reach ~1e9 cd; beyond this float32 renders overflow
+
+
+def check_candela(candela, path, warnings, line=None):
+    """Refuse non-finite or implausibly large intensities (after the file's factors); warn
+    on negative (clamped to zero) or all-zero ones."""
     c = np.array(candela, dtype=np.float64)
+    bad = ~np.isfinite(c) | (np.abs(c) > MAX_CANDELA)
+    if np.any(bad):
+        first = c.ravel()[np.argmax(bad.ravel())]
+        raise PhotometryError(f"candela value {first:g} (after the file's factors) is not finite or beyond any "
+                              f"real luminaire ({MAX_CANDELA:g} cd)", path, line)
     if np.any(c < 0):
         warn(warnings, f"{int(np.sum(c < 0))} negative candela value(s) clamped to 0", path)
         c = np.maximum(c, 0.0)

@@ -158,6 +158,7 @@ def read_ies(path, data=None, tilt_deg=0.0):
     angle_line = tokens.line()
     vertical = tokens.numbers(n_v, "vertical angle")
     horizontal = tokens.numbers(n_h, "horizontal angle")
+    values_line = tokens.line()
     values = tokens.numbers(n_v * n_h, "candela value").reshape(n_h, n_v)
     rest = tokens.rest()
     if rest:
@@ -170,7 +171,7 @@ def read_ies(path, data=None, tilt_deg=0.0):
         factor *= tilt["factor"]
     if factor < 0:
         raise PhotometryError(f"negative candela multiplier {factor:g}", path, header_line)
-    candela = check_candela(values * factor, path, warnings)
+    candela = check_candela(values * factor, path, warnings, values_line)
     kind = _TYPES[ptype]
     if kind == "C":
         symmetry, phi, theta, grid = expand_type_c(horizontal, vertical, candela, path, warnings, angle_line)

@@ -143,6 +143,7 @@ def read_ldt(path, data=None, tilt_deg=0.0):
     c_all = tokens.numbers(mc, "C angle")
     gamma_line = tokens.line()
     gamma = tokens.numbers(ng, "gamma angle")
+    values_line = tokens.line()
     values = tokens.numbers(len(stored) * ng, "luminous intensity (cd/klm)").reshape(len(stored), ng)
     rest = tokens.rest()
     if rest:
@@ -157,7 +158,7 @@ def read_ldt(path, data=None, tilt_deg=0.0):
 
     first = sets[0]
     absolute = first["lamps"] < 0
-    candela = check_candela(values * conversion * first["flux_lm"] / 1000.0, path, warnings)
+    candela = check_candela(values * conversion * first["flux_lm"] / 1000.0, path, warnings, values_line)
     if isym == 1 or (isym == 0 and mc == 1):
         c_full, v_full = np.array([0.0]), candela[:1]
     else:
