@@ -109,6 +109,9 @@ def define(mi, dr):
                 lin = m[:3, :3]
                 o = lin @ np.array([-1.0, -1.0, 0.0]) + m[:3, 3]
                 U, V = lin @ np.array([2.0, 0.0, 0.0]), lin @ np.array([0.0, 2.0, 0.0])
+                if not abs(np.linalg.det(lin)) > 0:
+                    raise photometry.PhotometryError(
+                        f"photometric area source has zero or invalid area (|U×V| = {np.linalg.norm(np.cross(U, V)):g})")
                 normal = np.linalg.inv(lin).T @ np.array([0.0, 0.0, 1.0])
                 self.source = PlanarSource(o, U, V, normal, disk=(kind == "Disk"), **self.settings)
                 self.frame_rows = luminaire_frame(lin)               # world → luminaire

@@ -37,10 +37,13 @@ def spectral_tools(mi, dr):
     Wavelength = type(dr.zeros(mi.SurfaceInteraction3f).wavelengths)
     n_wavelengths = dr.size_v(Wavelength)
 
+    def _frac(x):
+        return x - dr.floor(x)
+
     def shifted(sample):
         if n_wavelengths <= 0:
             return dr.zeros(Wavelength)
-        return Wavelength(*[dr.fmod(sample + i / n_wavelengths, 1.0) for i in range(n_wavelengths)])
+        return Wavelength(*[_frac(sample + i / n_wavelengths) for i in range(n_wavelengths)])
     return shifted
 
 
@@ -106,7 +109,8 @@ def define(mi, dr):
             ds.pdf = mi.Float(1.0)
             ds.delta = mi.Bool(True)
             ds.emitter = mi.EmitterPtr(self)
-            ds.d = d * inv_dist
+            # At the light itself there is no direction: any unit vector, with zero weight.
+            ds.d = dr.select(dist > 0, d * inv_dist, mi.Vector3f(0.0, 0.0, 1.0))
             ds.dist = dist
             return ds, self.eval_direction(it, ds, active)
 

@@ -175,7 +175,11 @@ class Solid:
     def evaluate_drjit(self, d, active=True, force_covered=False):
         import drjit as dr
         Float, UInt32, *_ = _backend_types(d)
-        d = dr.normalize(d)
+        # Scale by the largest component before normalising: |d|² of a tiny vector would
+        # underflow in float32 (a zero vector gives zero intensity, not NaN).
+        big = dr.maximum(dr.maximum(dr.abs(d.x), dr.abs(d.y)), dr.abs(d.z))
+        d = d * dr.select(big > 0, dr.rcp(big), 0.0)
+        d = d * dr.select(big > 0, dr.rsqrt(dr.squared_norm(d)), 0.0)
         u = self._to_canonical_drjit(d)
         covered = dr.full(dr.mask_t(Float), True, dr.width(d)) if force_covered else self._covered_drjit(dr, u, Float)
         f = self._fold_drjit(dr, u, Float)
