@@ -1,10 +1,12 @@
 """``photometric_direct``: noise-free direct light from photometric emitters.
 
-At every shading point the light of each ``photometric_point`` and ``photometric_area`` is
-computed deterministically: a point with one shadow ray; an area source by visiting every
-leaf of its bintree (``emitters.subdivision``) in depth-first order, each leaf contributing
-L(ω) · f(ω) · P, with P the leaf's exact projected solid angle (Lambert's polygon formula,
-clipped to the receiver's horizon) and L, f at the leaf's direction. Visibility is tested at
+At every shading point the light of each ``photometric_point``, ``photometric_area`` and
+``photometric_cylinder`` is computed deterministically: a point with one shadow ray; an area
+source by visiting every leaf of its bintree (``emitters.subdivision``) in depth-first order,
+each leaf contributing L(ω) · f(ω) · P, with P the leaf's exact projected solid angle
+(Lambert's polygon formula, clipped to the receiver's horizon) and L, f at the leaf's
+direction; a tube by the same walk over the band of it the receiver sees (P of each leaf's
+chord rectangle, always the true tube whatever the emitter's ``mode``) and its caps as disks. Visibility is tested at
 each leaf's four corners and centre; where the five rays disagree the leaf is refined further
 (``occlusion_depth`` quadtree levels), and the unresolved remainder contributes the visible
 fraction its rays estimate, looked up along the mean of its unoccluded directions.
@@ -58,6 +60,111 @@ def define(mi, dr):
     def is_ours(emitter, name):
         return type(emitter).__name__ == name
 
+    class PlanarLeaves:
+        """The leaves of a rectangle or disk seen from receivers ``si``."""
+
+        def __init__(self, src, si, leaf_mode, radiance):
+            self.src, self.leaf_mode, self.radiance = src, leaf_mode, radiance
+            self.n = mi.Vector3f(si.n)
+            self.rel = src._vec(src.o) - mi.Vector3f(si.p)
+            self.h = src.height(si.p)
+            self.U, self.V = src._vec(src.U), src._vec(src.V)
+            self.lenU, self.lenV = float(np.linalg.norm(src.U)), float(np.linalg.norm(src.V))
+            sees = mi.Bool(False)
+            for c in self.corners(0.0, 1.0, 0.0, 1.0):
+                sees |= dr.dot(self.n, c) > 0
+            self.go = (self.h > 0) & sees                 # facing away: no ray, no leaf
+
+        def corners(self, u0, u1, v0, v1):
+            return [self.rel + self.U * a + self.V * b for a, b in ((u0, v0), (u1, v0), (u1, v1), (u0, v1))]
+
+        def center(self, u0, u1, v0, v1):
+            return self.rel + self.U * (0.5 * (u0 + u1)) + self.V * (0.5 * (v0 + v1))
+
+        def point(self, a, b):
+            return self.src.point(a, b)
+
+        def is_leaf(self, u0, u1, v0, v1, depth):
+            omega = self.src._solid_angle(self.rel, self.U, self.V, u0, u1, v0, v1, self.h)
+            return self.src.is_leaf(self.rel, self.h, omega, u0, u1, v0, v1, depth)
+
+        def along_u(self, u0, u1, v0, v1):
+            return (u1 - u0) * self.lenU >= (v1 - v0) * self.lenV
+
+        def present(self, u0, u1, v0, v1):
+            if not self.src.disk:
+                return mi.Bool(True)
+            cover, _ = self.src._coverage(u0, u1, v0, v1)
+            return cover > 0
+
+        def cos_source(self, u0, u1, v0, v1, w):
+            return -dr.dot(w, self.src._vec(self.src.n))
+
+        def geometric(self, u0, u1, v0, v1, w, cos_s):
+            """Projected solid angle of the leaf (exact), or the published point form."""
+            if self.leaf_mode == "polygon":
+                g = projected_solid_angle(self.n, self.corners(u0, u1, v0, v1))
+            else:
+                c = self.center(u0, u1, v0, v1)
+                g = (u1 - u0) * (v1 - v0) * self.src.N * dr.maximum(cos_s, 0.0) \
+                    * dr.maximum(dr.dot(self.n, w), 0.0) / dr.squared_norm(c)
+            if self.src.disk:
+                g *= disk_coverage(u0, u1, v0, v1)
+            return g
+
+    class TubeLeaves:
+        """The leaves of the part of a tube visible from receivers ``si`` (the band
+        |φ − φ_r| < acos(R/ρ)); a leaf's projected solid angle is its chord rectangle's."""
+
+        def __init__(self, tube, settings, si, leaf_mode, radiance):
+            import copy
+            self.tube = copy.copy(tube)
+            self.tube.threshold = settings["threshold_sr"]
+            self.tube.max_depth = settings["max_depth"]
+            self.tube.point_ratio = settings["point_ratio"]
+            self.tube.planar = False       # the deterministic walk always uses the true tube
+            self.leaf_mode, self.radiance = leaf_mode, radiance
+            self.ctx = self.tube.context(si.p, si.n)
+            self.n = mi.Vector3f(si.n)
+            self.r = mi.Vector3f(si.p)
+            self.go = self.ctx["outside"]
+
+        def corners(self, u0, u1, v0, v1):
+            return self.tube._chord(self.ctx, u0, u1, v0, v1)
+
+        def center(self, u0, u1, v0, v1):
+            return self.tube.point(self.ctx, 0.5 * (u0 + u1), 0.5 * (v0 + v1))[0]
+
+        def point(self, a, b):
+            return mi.Point3f(self.r + self.tube.point(self.ctx, a, b)[0])
+
+        MAX_SPAN = math.radians(10.0)     # a chord across at most 10° of arc (measured: within 0.05 %)
+
+        def _span(self, u0, u1):
+            return 2 * self.ctx["half"] * (u1 - u0)
+
+        def is_leaf(self, u0, u1, v0, v1, depth):
+            omega = self.tube.solid_angle(self.ctx, u0, u1, v0, v1)
+            leaf = self.tube.is_leaf(self.ctx, omega, u0, u1, v0, v1, depth)
+            return (leaf & (self._span(u0, u1) <= self.MAX_SPAN)) | (depth >= self.tube.max_depth)
+
+        def along_u(self, u0, u1, v0, v1):
+            p = self.corners(u0, u1, v0, v1)
+            return (dr.norm(p[1] - p[0]) >= self.tube.length * (v1 - v0)) | (self._span(u0, u1) > self.MAX_SPAN)
+
+        def present(self, u0, u1, v0, v1):
+            return mi.Bool(True)
+
+        def cos_source(self, u0, u1, v0, v1, w):
+            return -dr.dot(w, self.tube.point(self.ctx, 0.5 * (u0 + u1), 0.5 * (v0 + v1))[1])
+
+        def geometric(self, u0, u1, v0, v1, w, cos_s):
+            if self.leaf_mode == "polygon":
+                return projected_solid_angle(self.n, self.corners(u0, u1, v0, v1))
+            c = self.center(u0, u1, v0, v1)
+            area = self.tube.leaf_area(self.ctx, u0, u1, v0, v1)
+            return area * dr.maximum(cos_s, 0.0) * dr.maximum(dr.dot(self.n, w), 0.0) / dr.squared_norm(c)
+
     class PhotometricDirect(mi.SamplingIntegrator):
         def __init__(self, props):
             super().__init__(props)
@@ -87,43 +194,42 @@ def define(mi, dr):
             cos = dr.dot(si.n, w)
             return dr.select(visible, brdf(w, facing) * em.eval_direction(si, ds, visible) * cos, 0.0)
 
+        def _source(self, geo):
+            """This integrator's bintree over a planar source (its own threshold and depth)."""
+            return PlanarSource(geo.o, geo.U, geo.V, geo.n, disk=geo.disk, threshold_sr=self.settings["threshold_sr"],
+                                max_depth=self.settings["max_depth"], point_ratio=self.settings["point_ratio"])
+
         def _area(self, scene, em, si, brdf, active):
-            geo = em._geo()
-            src = PlanarSource(geo.o, geo.U, geo.V, geo.n, disk=geo.disk, threshold_sr=self.settings["threshold_sr"],
-                               max_depth=self.settings["max_depth"], point_ratio=self.settings["point_ratio"])
+            src = self._source(em._geo())
+            adapter = PlanarLeaves(src, si, self.settings["leaf"],
+                                   lambda sp, w, cos_s: em._radiance(sp, w, cos_s, mi.Bool(True)))
+            return self._walk(scene, si, brdf, adapter, adapter.go & mi.Bool(active))
+
+        def _tube(self, scene, em, si, brdf, active):
+            tube = em._geo()
+            side = TubeLeaves(tube, self.settings, si, self.settings["leaf"],
+                              lambda sp, w, cos_s: em._radiance(sp, w, mi.Bool(True)))
+            result = self._walk(scene, si, brdf, side, side.go & mi.Bool(active))
+            for cap in em.cap_sources:
+                leaves = PlanarLeaves(self._source(cap), si, self.settings["leaf"],
+                                      lambda sp, w, cos_s: em._radiance(sp, w, mi.Bool(True)))
+                result += self._walk(scene, si, brdf, leaves, leaves.go & mi.Bool(active))
+            return result
+
+        def _walk(self, scene, si, brdf, src, go):
+            """Visit every leaf of a source's bintree depth first (the path kept as bits, no
+            stack), refining leaves whose five shadow rays disagree."""
             occ_levels = 2 * self.settings["occlusion_depth"]
-            leaf_mode = self.settings["leaf"]
             r = si.p
             n = mi.Vector3f(si.n)
-            rel = src._vec(src.o) - mi.Vector3f(r)
-            h = src.height(r)
-            U, V = src._vec(src.U), src._vec(src.V)
-            src_n = src._vec(src.n)
-            corners = [rel, rel + U, rel + U + V, rel + V]
-            sees = mi.Bool(False)
-            for c in corners:
-                sees |= dr.dot(n, c) > 0
-            go = mi.Bool(active) & (h > 0) & sees          # facing away: no ray, no leaf
-            lenU, lenV = float(np.linalg.norm(src.U)), float(np.linalg.norm(src.V))
-            zero = mi.Float(0.0)
 
             def leaf_value(u0, u1, v0, v1, vis_frac, w_mean, use_mean):
-                q = [rel + U * a + V * b for a, b in ((u0, v0), (u1, v0), (u1, v1), (u0, v1))]
-                center = rel + U * (0.5 * (u0 + u1)) + V * (0.5 * (v0 + v1))
-                w = dr.normalize(dr.select(use_mean, w_mean, center))
-                cos_s = -dr.dot(w, src_n)
-                if leaf_mode == "polygon":
-                    geometric = projected_solid_angle(n, q)
-                else:
-                    d2 = dr.squared_norm(center)
-                    geometric = (u1 - u0) * (v1 - v0) * src.N * dr.maximum(cos_s, 0.0) \
-                        * dr.maximum(dr.dot(n, w), 0.0) / d2
-                if src.disk:
-                    geometric *= disk_coverage(u0, u1, v0, v1)
+                w = dr.normalize(dr.select(use_mean, w_mean, src.center(u0, u1, v0, v1)))
+                cos_s = src.cos_source(u0, u1, v0, v1, w)
                 sp = dr.zeros(mi.SurfaceInteraction3f)
                 sp.wavelengths = si.wavelengths
-                radiance = em._radiance(sp, -w, cos_s, mi.Bool(True))
-                return brdf(w, mi.Bool(True)) * radiance * (geometric * vis_frac)
+                radiance = src.radiance(sp, -w, cos_s)
+                return brdf(w, mi.Bool(True)) * radiance * (src.geometric(u0, u1, v0, v1, w, cos_s) * vis_frac)
 
             def visibility(u0, u1, v0, v1, test):
                 """Visible count of the leaf's corners and centre, the visible fraction they
@@ -145,16 +251,11 @@ def define(mi, dr):
                 return go
 
             def body(go, u0, u1, v0, v1, depth, path, axis, occ, occ_count, acc, n_rays, n_leaves, n_refined):
-                center = rel + U * (0.5 * (u0 + u1)) + V * (0.5 * (v0 + v1))
-                omega = src._solid_angle(rel, U, V, u0, u1, v0, v1, h)
-                leaf = src.is_leaf(rel, h, omega, u0, u1, v0, v1, depth)
-                q = [rel + U * a + V * b for a, b in ((u0, v0), (u1, v0), (u1, v1), (u0, v1))]
+                leaf = src.is_leaf(u0, u1, v0, v1, depth)
                 above = mi.Bool(False)
-                for c in q:
+                for c in src.corners(u0, u1, v0, v1):
                     above |= dr.dot(n, c) > 0
-                if src.disk:
-                    cover, _ = src._coverage(u0, u1, v0, v1)
-                    above &= cover > 0
+                above &= src.present(u0, u1, v0, v1)
                 test = go & leaf & above
                 count, vis, w_sum = visibility(u0, u1, v0, v1, test)
                 mixed = (count > 0) & (count < 5)
@@ -168,7 +269,7 @@ def define(mi, dr):
                 n_leaves += dr.select(done_leaf, mi.UInt32(1), mi.UInt32(0))
                 n_refined += dr.select(refine, mi.UInt32(1), mi.UInt32(0))
                 # -- descend to the lower child --------------------------------------
-                along_u = (u1 - u0) * lenU >= (v1 - v0) * lenV
+                along_u = src.along_u(u0, u1, v0, v1)
                 mid_u, mid_v = 0.5 * (u0 + u1), 0.5 * (v0 + v1)
                 is_occ = refine & leaf
                 n_u1 = dr.select(split & along_u, mid_u, u1)
@@ -208,7 +309,7 @@ def define(mi, dr):
                 go = go & ~finished
                 return go, u0, u1, v0, v1, depth, path, axis, occ, occ_count, acc, n_rays, n_leaves, n_refined
 
-            one = mi.Float(1.0)
+            zero, one = mi.Float(0.0), mi.Float(1.0)
             state = (go, mi.Float(zero), mi.Float(one), mi.Float(zero), mi.Float(one), mi.UInt32(0), mi.UInt32(0),
                      mi.UInt32(0), mi.UInt32(0), mi.UInt32(0), dr.zeros(mi.Spectrum, dr.width(r)),
                      mi.UInt32(0), mi.UInt32(0), mi.UInt32(0))
@@ -236,6 +337,8 @@ def define(mi, dr):
                     result += self._area(scene, em, si, brdf, active)
                 elif is_ours(em, "PhotometricPoint"):
                     result += self._point(scene, em, si, brdf, active)
+                elif is_ours(em, "PhotometricCylinder"):
+                    result += self._tube(scene, em, si, brdf, active)
                 elif sampler is not None:
                     result += self._other(scene, em, si, brdf, sampler, active)
             return result

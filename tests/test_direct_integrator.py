@@ -160,6 +160,23 @@ def test_point_light_is_exact():
         assert g == pytest.approx(50.0 * v[2] / d ** 3, rel=1e-5)
 
 
+def test_tube_is_exact_and_deterministic():
+    """The configuration factor of a tube (receiver in the plane of an end) and the cap seen
+    along the axis, within 0.5 %."""
+    from photometry.closed_forms import cylinder_end_factor
+    scene = mi.load_dict({"type": "scene", "tube": {"type": "cylinder", "p0": [0, 0, 0], "p1": [0, 0, 1], "radius": 0.1,
+                                                    "emitter": {"type": "photometric_cylinder", "radiance": 1.0,
+                                                                "caps": True}}})
+    H = np.array([1.05, 1.5, 2.0, 5.0, 20.0])
+    got = illuminance(scene, [(h * 0.1, 0.0, 0.0) for h in H], (-1, 0, 0))
+    exact = np.array([math.pi * cylinder_end_factor(h, 10.0) for h in H])
+    assert np.all(np.abs(got / exact - 1) < 0.005)
+    on_axis = illuminance(scene, [(0.0, 0.0, 1.0 + z) for z in (0.05, 0.5, 3.0)], (0, 0, -1))
+    assert np.allclose(on_axis, [disk_parallel(1.0, 0.1, z, 0.0) for z in (0.05, 0.5, 3.0)], rtol=0.005)
+    inside = illuminance(scene, [(0.0, 0.0, 0.5), (0.05, 0.0, 0.5)], (1, 0, 0))
+    assert np.all(inside == 0.0)
+
+
 # -- against Mitsuba's integrators on every scene ---------------------------------------------
 SCENE_FILES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
 
