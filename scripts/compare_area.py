@@ -6,10 +6,7 @@ with an occluder) and write a labelled side-by-side PNG with render times.
 
 
 import photometry  # noqa: F401  (points Dr.Jit at a working LLVM before it starts)
-import argparse
-import os
-
-from compare_point import SCENES, render, side_by_side
+from compare_point import compare
 
 PANELS = (("Lambertian panel (same lumens)", "area_rect_lambert.xml"),
           ("Photometric panel (batwing.ies)", "area_rect_photometric.xml"),
@@ -18,22 +15,7 @@ PANELS = (("Lambertian panel (same lumens)", "area_rect_lambert.xml"),
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--spp", type=int, default=64)
-    ap.add_argument("--variant", default="llvm_ad_rgb")
-    ap.add_argument("--out", default="docs/compare_area.png")
-    args = ap.parse_args()
-    import drjit as dr
-    import mitsuba as mi
-    mi.set_variant(args.variant)
-    import emitters
-    emitters.register()
-    panels = []
-    for i, (label, name) in enumerate(PANELS):
-        img, seconds = render(mi, dr, os.path.join(SCENES, name), args.spp)
-        print(f"[{i + 1}/{len(PANELS)}] {name}: {seconds:.2f} s at {args.spp} spp", flush=True)
-        panels.append((label, img, seconds))
-    side_by_side(panels, args.out, f"photometric_area, {args.spp} spp, {args.variant}")
+    compare(PANELS, "docs/compare_area.png", "photometric_area", __doc__)
 
 
 if __name__ == "__main__":

@@ -46,11 +46,13 @@ def side_by_side(panels, out, title):
     print(f"wrote {out}")
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__)
+def compare(scenes, default_out, plugin, doc):
+    """The command line of the comparison scripts: render (label, scene file) pairs and write
+    them side by side."""
+    ap = argparse.ArgumentParser(description=doc)
     ap.add_argument("--spp", type=int, default=64)
     ap.add_argument("--variant", default="llvm_ad_rgb")
-    ap.add_argument("--out", default="out/compare_point.png")
+    ap.add_argument("--out", default=default_out)
     args = ap.parse_args()
     import drjit as dr
     import mitsuba as mi
@@ -58,12 +60,17 @@ def main():
     import emitters
     emitters.register()
     panels = []
-    for label, name in (("Lambertian (isotropic, same lumens)", "point_lambert.xml"),
-                        ("Photometric (wallwasher.ies)", "point_photometric.xml")):
+    for i, (label, name) in enumerate(scenes):
         img, seconds = render(mi, dr, os.path.join(SCENES, name), args.spp)
-        print(f"{name}: {seconds:.2f} s at {args.spp} spp")
+        print(f"[{i + 1}/{len(scenes)}] {name}: {seconds:.2f} s at {args.spp} spp", flush=True)
         panels.append((label, img, seconds))
-    side_by_side(panels, args.out, f"photometric_point, {args.spp} spp, {args.variant}")
+    side_by_side(panels, args.out, f"{plugin}, {args.spp} spp, {args.variant}")
+
+
+def main():
+    compare((("Lambertian (isotropic, same lumens)", "point_lambert.xml"),
+             ("Photometric (wallwasher.ies)", "point_photometric.xml")),
+            "out/compare_point.png", "photometric_point", __doc__)
 
 
 if __name__ == "__main__":
