@@ -228,6 +228,33 @@ class Solid:
         return BakedSolid(self, resolution)
 
 
+def octahedral_to_unit(px, py):
+    """Unit vectors of octahedral-map points (px, py) ∈ [−1, 1]² (numpy)."""
+    px, py = np.asarray(px, dtype=np.float64), np.asarray(py, dtype=np.float64)
+    z = 1.0 - np.abs(px) - np.abs(py)
+    lower = z < 0
+    x = np.where(lower, (1.0 - np.abs(py)) * np.where(px >= 0, 1.0, -1.0), px)
+    y = np.where(lower, (1.0 - np.abs(px)) * np.where(py >= 0, 1.0, -1.0), py)
+    d = np.stack([x, y, z], -1)
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def unit_to_octahedral(u):
+    """Octahedral-map point of directions u (any length, numpy or Dr.Jit components)."""
+    x, y, z = u
+    if isinstance(x, np.ndarray):
+        l1 = np.abs(x) + np.abs(y) + np.abs(z)
+        px, py = x / l1, y / l1
+        sx, sy = np.where(px >= 0, 1.0, -1.0), np.where(py >= 0, 1.0, -1.0)
+        return (np.where(z < 0, (1.0 - np.abs(py)) * sx, px), np.where(z < 0, (1.0 - np.abs(px)) * sy, py))
+    import drjit as dr
+    inv = dr.rcp(dr.abs(x) + dr.abs(y) + dr.abs(z))
+    px, py = x * inv, y * inv
+    lower = z < 0
+    return (dr.select(lower, dr.copysign(1.0 - dr.abs(py), px), px),
+            dr.select(lower, dr.copysign(1.0 - dr.abs(px), py), py))
+
+
 def _bake_values(solid, u):
     """The clamped kernel sum at canonical directions u (inside the measured range), evaluated
     with Dr.Jit (float32, the table's precision) on whichever backend is available."""
@@ -268,6 +295,19 @@ class BakedSolid:
         u = sphere.unit(Tc, Pc).reshape(-1, 3)
         table = _bake_values(solid, u).reshape(self.n_theta, self.n_phi)
         self.table = table
+        # Full-azimuth solids are also baked on an octahedral map, which Dr.Jit reads without
+        # the two arctangents of (θ, φ) (measured: the lookup is most of a point light's cost).
+        self.octahedral = None
+        if dom.full_azimuth:
+            m = 2 * self.n_theta                # twice the nodes a side: as fine as the (θ, φ) table everywhere
+            t = (np.arange(m) + 0.5) / m * 2.0 - 1.0
+            PX, PY = np.meshgrid(t, t, indexing="xy")          # rows: y, columns: x
+            d = octahedral_to_unit(PX.ravel(), PY.ravel())
+            th = np.arccos(np.clip(d[:, 2], -1.0, 1.0))
+            thc = np.clip(th, dom.theta0, dom.theta1)
+            ph = np.arctan2(d[:, 1], d[:, 0])
+            self.octahedral = _bake_values(solid, sphere.unit(thc, ph)).reshape(m, m)
+            self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
         self.fit_time = solid.fit_time
         self._device = {}
 
@@ -276,11 +316,11 @@ class BakedSolid:
 
     @property
     def nbytes(self):
-        return 4 * self.table.size
+        return 4 * (self.table.size + (0 if self.octahedral is None else self.octahedral.size))
 
     @property
     def device_nbytes(self):
-        return 4 * self.table.size
+        return 4 * (self.table.size if self.octahedral is None else self.octahedral.size)
 
     def stats(self):
         return self.solid.stats()
@@ -288,6 +328,8 @@ class BakedSolid:
     def evaluate(self, dirs):
         if _is_drjit(dirs):
             return self.evaluate_drjit(dirs)
+        if self.octahedral is not None:
+            return self._evaluate_octahedral(np.asarray(dirs, dtype=np.float64) @ self.frame)
         u = np.asarray(dirs, dtype=np.float64) @ self.frame
         theta, phi = sphere.angles(u)
         x = np.clip((phi + np.pi) / (2 * np.pi) * (self.n_phi - 1), 0, self.n_phi - 1)
@@ -300,8 +342,44 @@ class BakedSolid:
              + fy * ((1 - fx) * t[j0 + 1, i0] + fx * t[j0 + 1, i0 + 1]))
         return np.where(self.domain.covered(u), v, 0.0)
 
+    def _evaluate_octahedral(self, u):
+        """Bilinear octahedral lookup (numpy), the same arithmetic as the Dr.Jit texture."""
+        m = self.octahedral.shape[0]
+        px, py = unit_to_octahedral((u[..., 0], u[..., 1], u[..., 2]))
+        x = np.clip((px + 1.0) * 0.5 * m - 0.5, 0, m - 1)
+        y = np.clip((py + 1.0) * 0.5 * m - 0.5, 0, m - 1)
+        i0 = np.minimum(np.floor(x).astype(int), m - 2)
+        j0 = np.minimum(np.floor(y).astype(int), m - 2)
+        fx, fy = x - i0, y - j0
+        t = self.octahedral
+        v = ((1 - fy) * ((1 - fx) * t[j0, i0] + fx * t[j0, i0 + 1])
+             + fy * ((1 - fx) * t[j0 + 1, i0] + fx * t[j0 + 1, i0 + 1]))
+        return np.where(self.domain.covered(u), v, 0.0)
+
+    def _evaluate_octahedral_drjit(self, d, active):
+        import drjit as dr
+        Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(d)
+        key = ("octahedral", Float)
+        if key not in self._device:
+            m = self.octahedral.shape[0]
+            data = TensorXf(self.octahedral.astype(np.float32).reshape(m, m, 1))
+            self._device[key] = Texture2f(data, filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
+        tex = self._device[key]
+        u = self.solid._to_canonical_drjit(d)
+        px, py = unit_to_octahedral(u)
+        value = tex.eval(Array2f(dr.fma(px, 0.5, 0.5), dr.fma(py, 0.5, 0.5)))[0]
+        dom = self.domain
+        if dom.theta0 <= 0.0 and dom.theta1 >= math.pi:
+            return value
+        # cos θ of the direction against the measured range, without an arccosine.
+        cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
+        lo, hi = self.cos_range
+        return dr.select((cz >= lo - 1e-6) & (cz <= hi + 1e-6), value, 0.0)
+
     def evaluate_drjit(self, d, active=True):
         import drjit as dr
+        if self.octahedral is not None:
+            return self._evaluate_octahedral_drjit(d, active)
         Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(d)
         if Float not in self._device:
             data = TensorXf(self.table.astype(np.float32).reshape(self.n_theta, self.n_phi, 1))
