@@ -51,7 +51,7 @@ import photometry
 
 
 def define(mi, dr):
-    from .common import DirectionSampler, load_solid, luminaire_frame, offset_origin, reconstruction_settings, rotate
+    from .common import load_emission, luminaire_frame, offset_origin, put_emission, rotate
     from .point import spectral_tools
     from .subdivision import PlanarSource
 
@@ -61,29 +61,14 @@ def define(mi, dr):
         def __init__(self, props):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.Surface
-            self.scale = mi.Float(props.get("scale", 1.0))
-            self.filename = props.get("filename", "")
             self.settings = {"threshold_sr": float(props.get("threshold_sr", 0.02)),
                              "max_depth": int(props.get("max_depth", 20)),
                              "point_ratio": float(props.get("point_ratio", 5.0)),
                              "split": str(props.get("split", "midpoint"))}
             PlanarSource.check_settings(**self.settings)      # fail at load, not at render
-            self.grazing_cos = float(props.get("grazing_cos", 0.01))
-            if not 0 < self.grazing_cos <= 1:
-                raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {self.grazing_cos}")
-            if self.filename:
-                self.intensity = props.get_emissive_texture("intensity", 1.0)
-                self.solid = load_solid(self.filename, tilt_deg=float(props.get("tilt_deg", 0.0)),
-                                        **reconstruction_settings(props))
-                table = getattr(self.solid, "table", None)
-                if table is None:
-                    table = self.solid.baked((181, 361)).table
-                self.sampler = DirectionSampler(table, self.solid.frame)
+            load_emission(self, props)
+            if self.solid is not None:
                 self._warn_upward()
-            else:
-                self.radiance = props.get_emissive_texture("radiance", 1.0)
-                self.solid = self.sampler = None
-            dr.make_opaque(self.scale)
             self.source = None
 
         def _warn_upward(self):
@@ -259,9 +244,7 @@ def define(mi, dr):
 
         # -- parameters ----------------------------------------------------------------
         def traverse(self, callback):
-            callback.put("scale", self.scale, mi.ParamFlags.Differentiable)
-            texture = self.radiance if self.solid is None else self.intensity
-            callback.put("radiance" if self.solid is None else "intensity", texture, mi.ParamFlags.Differentiable)
+            put_emission(self, callback)
 
         def parameters_changed(self, keys):
             dr.make_opaque(self.scale)

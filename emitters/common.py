@@ -31,6 +31,41 @@ def reconstruction_settings(props):
     return out
 
 
+def load_emission(emitter, props, settings=None):
+    """The emission of a surface luminaire from its properties: with ``filename`` the
+    reconstructed solid, its direction sampler and the ``intensity`` multiplier, else the
+    Lambertian ``radiance``; also the differentiable ``scale`` and the grazing cap."""
+    import drjit as dr
+    import mitsuba as mi
+    emitter.scale = mi.Float(props.get("scale", 1.0))
+    dr.make_opaque(emitter.scale)
+    emitter.filename = props.get("filename", "")
+    emitter.grazing_cos = float(props.get("grazing_cos", 0.01))
+    if not 0 < emitter.grazing_cos <= 1:
+        raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {emitter.grazing_cos}")
+    if emitter.filename:
+        emitter.intensity = props.get_emissive_texture("intensity", 1.0)
+        emitter.solid = load_solid(emitter.filename, tilt_deg=float(props.get("tilt_deg", 0.0)),
+                                   **(settings or reconstruction_settings(props)))
+        table = getattr(emitter.solid, "table", None)
+        if table is None:
+            table = emitter.solid.baked((181, 361)).table
+        emitter.sampler = DirectionSampler(table, emitter.solid.frame)
+    else:
+        emitter.radiance = props.get_emissive_texture("radiance", 1.0)
+        emitter.solid = emitter.sampler = None
+
+
+def put_emission(emitter, callback):
+    """``traverse`` of a surface luminaire: its scale and its radiance or intensity texture."""
+    import mitsuba as mi
+    callback.put("scale", emitter.scale, mi.ParamFlags.Differentiable)
+    if emitter.solid is None:
+        callback.put("radiance", emitter.radiance, mi.ParamFlags.Differentiable)
+    else:
+        callback.put("intensity", emitter.intensity, mi.ParamFlags.Differentiable)
+
+
 def luminaire_frame(linear):
     """World → luminaire rotation (rows X, Y, Z) of a to_world's 3×3 part: Z is the
     transformed +Z normal (M⁻ᵀ ẑ, a shape's normal), X the transformed +X made

@@ -42,7 +42,7 @@ import photometry
 
 
 def define(mi, dr):
-    from .common import DirectionSampler, load_solid, offset_origin, reconstruction_settings, rotate
+    from .common import load_emission, offset_origin, put_emission, reconstruction_settings, rotate
     from .point import spectral_tools
     from .subdivision import PlanarSource, normalised_fit
 
@@ -193,8 +193,6 @@ def define(mi, dr):
         def __init__(self, props):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.Surface
-            self.scale = mi.Float(props.get("scale", 1.0))
-            self.filename = props.get("filename", "")
             self.caps = bool(props.get("caps", False))
             self.mode = str(props.get("mode", "exact"))
             if self.mode not in ("exact", "planar"):
@@ -203,25 +201,9 @@ def define(mi, dr):
                              "max_depth": int(props.get("max_depth", 20)),
                              "point_ratio": float(props.get("point_ratio", 5.0))}
             PlanarSource.check_settings(**self.settings)
-            self.grazing_cos = float(props.get("grazing_cos", 0.01))
-            if not 0 < self.grazing_cos <= 1:
-                raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {self.grazing_cos}")
-            if self.filename:
-                self.intensity = props.get_emissive_texture("intensity", 1.0)
-                settings = reconstruction_settings(props)
-                if "mode_solid" in props:
-                    settings["mode"] = str(props.get("mode_solid"))
-                else:
-                    settings["mode"] = "baked"
-                self.solid = load_solid(self.filename, tilt_deg=float(props.get("tilt_deg", 0.0)), **settings)
-                table = getattr(self.solid, "table", None)
-                if table is None:
-                    table = self.solid.baked((181, 361)).table
-                self.sampler = DirectionSampler(table, self.solid.frame)
-            else:
-                self.radiance = props.get_emissive_texture("radiance", 1.0)
-                self.solid = self.sampler = None
-            dr.make_opaque(self.scale)
+            solid_settings = reconstruction_settings(props)
+            solid_settings["mode"] = str(props.get("mode_solid", "baked"))
+            load_emission(self, props, solid_settings)
             self.tube = None
 
         # -- geometry, read from the shape on first use ------------------------------
@@ -482,9 +464,7 @@ def define(mi, dr):
             return self.get_shape().bbox()
 
         def traverse(self, callback):
-            callback.put("scale", self.scale, mi.ParamFlags.Differentiable)
-            texture = self.radiance if self.solid is None else self.intensity
-            callback.put("radiance" if self.solid is None else "intensity", texture, mi.ParamFlags.Differentiable)
+            put_emission(self, callback)
 
         def parameters_changed(self, keys):
             dr.make_opaque(self.scale)
