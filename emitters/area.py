@@ -173,7 +173,7 @@ def define(mi, dr):
             return dr.select(active, self._radiance(si, -ds.d, cos_s, active), 0.0)
 
         def eval(self, si, active=True):
-            src = self._geo()
+            self._geo()                      # the luminaire frame, read from the shape
             cos_s = mi.Frame3f.cos_theta(si.wi)
             w = si.to_world(si.wi)
             return dr.select(active, self._radiance(si, w, cos_s, active), 0.0)

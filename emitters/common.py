@@ -31,6 +31,16 @@ def reconstruction_settings(props):
     return out
 
 
+def solid_and_sampler(filename, props, settings=None):
+    """A luminaire file's reconstructed solid (settings from the properties unless given) and
+    the direction sampler over its baked table."""
+    solid = load_solid(filename, tilt_deg=float(props.get("tilt_deg", 0.0)), **(settings or reconstruction_settings(props)))
+    table = getattr(solid, "table", None)
+    if table is None:
+        table = solid.baked((181, 361)).table
+    return solid, DirectionSampler(table, solid.frame)
+
+
 def load_emission(emitter, props, settings=None):
     """The emission of a surface luminaire from its properties: with ``filename`` the
     reconstructed solid, its direction sampler and the ``intensity`` multiplier, else the
@@ -45,12 +55,7 @@ def load_emission(emitter, props, settings=None):
         raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {emitter.grazing_cos}")
     if emitter.filename:
         emitter.intensity = props.get_emissive_texture("intensity", 1.0)
-        emitter.solid = load_solid(emitter.filename, tilt_deg=float(props.get("tilt_deg", 0.0)),
-                                   **(settings or reconstruction_settings(props)))
-        table = getattr(emitter.solid, "table", None)
-        if table is None:
-            table = emitter.solid.baked((181, 361)).table
-        emitter.sampler = DirectionSampler(table, emitter.solid.frame)
+        emitter.solid, emitter.sampler = solid_and_sampler(emitter.filename, props, settings)
     else:
         emitter.radiance = props.get_emissive_texture("radiance", 1.0)
         emitter.solid = emitter.sampler = None
@@ -89,9 +94,8 @@ def rotate(mi, dr, rows, w):
 def offset_origin(mi, dr, p, n, d):
     """A ray origin on a surface moved off it along the normal, to the side of d, as
     Mitsuba's spawn_ray does, so the ray does not hit its own emitter at distance 0."""
-    import drjit as _dr
-    scale = (1.0 + _dr.max(_dr.abs(mi.Vector3f(p)))) * mi.math.RayEpsilon
-    side = _dr.select(_dr.dot(n, d) >= 0, 1.0, -1.0)
+    scale = (1.0 + dr.max(dr.abs(mi.Vector3f(p)))) * mi.math.RayEpsilon
+    side = dr.select(dr.dot(n, d) >= 0, 1.0, -1.0)
     return mi.Point3f(mi.Vector3f(p) + mi.Vector3f(n) * (scale * side))
 
 

@@ -48,7 +48,7 @@ def spectral_tools(mi, dr):
 
 
 def define(mi, dr):
-    from .common import DirectionSampler, load_solid, luminaire_frame, reconstruction_settings, rotate
+    from .common import luminaire_frame, rotate, solid_and_sampler
 
     _shifted = spectral_tools(mi, dr)
 
@@ -59,13 +59,8 @@ def define(mi, dr):
             self.intensity = props.get_emissive_texture("intensity", 1.0)
             self.scale = mi.Float(props.get("scale", 1.0))
             self.filename = props.get("filename", "")
-            tilt = float(props.get("tilt_deg", 0.0))
             if self.filename:
-                self.solid = load_solid(self.filename, tilt_deg=tilt, **reconstruction_settings(props))
-                table = getattr(self.solid, "table", None)
-                if table is None:
-                    table = self.solid.baked((181, 361)).table
-                self.sampler = DirectionSampler(table, self.solid.frame)
+                self.solid, self.sampler = solid_and_sampler(self.filename, props)
             else:
                 self.solid = self.sampler = None
             dr.make_opaque(self.scale)

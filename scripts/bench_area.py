@@ -19,9 +19,10 @@ import math
 import os
 import statistics
 import sys
-import time
 
 import numpy as np
+
+import bench_point
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 BATWING = os.path.join(HERE, "..", "scenes", "luminaires", "batwing.ies")
@@ -67,11 +68,9 @@ def scene_dict(mi, emitter, res, height=HEIGHT, distance=None):
 
 
 def timed(mi, dr, scene, spp, seed):
-    start = time.perf_counter()
-    img = mi.render(scene, spp=spp, seed=seed)
-    dr.eval(img)
-    dr.sync_thread()
-    return np.array(img)[..., 1], time.perf_counter() - start
+    """The green channel of a timed render, and the seconds."""
+    img, seconds = bench_point.timed(mi, dr, scene, spp, seed)
+    return np.array(img)[..., 1], seconds
 
 
 def progress(msg):

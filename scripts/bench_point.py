@@ -37,11 +37,12 @@ def scene_dict(mi, light, res):
 
 
 def timed(mi, dr, scene, spp, seed):
+    """Render and wait for it (Dr.Jit's LLVM backend runs asynchronously): (image, seconds)."""
     start = time.perf_counter()
     img = mi.render(scene, spp=spp, seed=seed)
     dr.eval(img)
     dr.sync_thread()
-    return time.perf_counter() - start
+    return img, time.perf_counter() - start
 
 
 def main():
@@ -68,7 +69,7 @@ def main():
     times = {k: [] for k in scenes}
     for run in range(args.runs):
         for k, s in scenes.items():
-            times[k].append(timed(mi, dr, s, args.spp, run + 1))
+            times[k].append(timed(mi, dr, s, args.spp, run + 1)[1])
         print(f"run {run + 1}/{args.runs}: " + ", ".join(f"{k} {v[-1]:.3f} s" for k, v in times.items()), flush=True)
     ratios = [a / b for a, b in zip(times["photometric_point"], times["point"])]
     result = {"luminaire": os.path.basename(lum), "mode": args.mode, "spp": args.spp, "res": args.res,

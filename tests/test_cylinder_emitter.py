@@ -9,7 +9,6 @@ import pytest
 
 import emitters
 import mitsuba as mi
-import drjit as dr
 from photometry.closed_forms import cylinder_end_factor, disk_parallel
 from conftest import SCENES
 from test_area_emitter import estimate, floor_scene, render

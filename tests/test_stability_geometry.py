@@ -2,14 +2,12 @@
 and on the edge of an area source, degenerate and extreme shapes and transforms, and source
 scales from 1e-6 to 1e6 in one scene. Each result is the exact value or a clear error."""
 
-import math
 
 import numpy as np
 import pytest
 
 import emitters
 import mitsuba as mi
-import drjit as dr
 from photometry.closed_forms import disk_parallel, lambert_polygon
 from test_area_emitter import estimate
 
