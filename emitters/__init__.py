@@ -12,12 +12,30 @@ _REGISTERED = {}
 
 def register():
     """Register every plugin for the current Mitsuba variant; returns the classes."""
-    import drjit as dr
     import mitsuba as mi
     photometry.llvm.check_drjit()
     variant = mi.variant()
     if variant is None:
         raise RuntimeError("call mi.set_variant(...) before emitters.register()")
+    # Mitsuba's scene parser asks the first variant for a plugin's object type (emitter,
+    # integrator); a plugin unknown there is "Unknown" and merged with any identical
+    # definition, so a row of identical luminaires would become one. Registering there too
+    # makes them emitters, which the parser never merges.
+    default = mi.variants()[0]
+    if default != variant and default not in _REGISTERED:
+        try:
+            mi.set_variant(default)
+            _register_current(mi)
+        finally:
+            mi.set_variant(variant)
+    if variant not in _REGISTERED:
+        _register_current(mi)
+    return _REGISTERED[variant]
+
+
+def _register_current(mi):
+    import drjit as dr
+    variant = mi.variant()
     if variant not in _REGISTERED:
         from . import area, cylinder, direct, point
         classes = {"photometric_point": point.define(mi, dr), "photometric_area": area.define(mi, dr),
@@ -28,4 +46,3 @@ def register():
         mi.register_integrator("photometric_direct", lambda props: integrator(props))
         classes["photometric_direct"] = integrator
         _REGISTERED[variant] = classes
-    return _REGISTERED[variant]

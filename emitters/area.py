@@ -51,12 +51,13 @@ import photometry
 
 
 def define(mi, dr):
-    from .common import load_emission, luminaire_frame, offset_origin, put_emission, rotate
+    from .common import load_emission, luminaire_frame, offset_origin, put_emission, rotate, shares_luminaire
     from .point import spectral_tools
     from .subdivision import PlanarSource
 
     shifted = spectral_tools(mi, dr)
 
+    @shares_luminaire
     class PhotometricArea(mi.Emitter):
         def __init__(self, props):
             super().__init__(props)
@@ -67,12 +68,12 @@ def define(mi, dr):
                              "split": str(props.get("split", "midpoint"))}
             PlanarSource.check_settings(**self.settings)      # fail at load, not at render
             load_emission(self, props)
-            if self.solid is not None:
+            if self.luminaire is not None:
                 self._warn_upward()
             self.source = None
 
         def _warn_upward(self):
-            model = self.solid.model
+            model = self.luminaire.model
             up = model.flux_above_horizon()
             total = max(model.flux(), 1e-30)
             if up > 0.01 * total:
@@ -110,7 +111,7 @@ def define(mi, dr):
 
         def _radiance_cos(self, si, w, cos_s, active):
             """Radiance × cos θ toward unit world direction w (cos_s = cos θ at the source)."""
-            if self.solid is None:
+            if self.luminaire is None:
                 return self.radiance.eval(si, active) * (self.scale * dr.maximum(cos_s, 0.0))
             candela = self.solid.evaluate(self._local(w))
             cap = dr.minimum(1.0, cos_s / self.grazing_cos)
@@ -118,7 +119,7 @@ def define(mi, dr):
             return dr.select(cos_s > 0, value, 0.0)
 
         def _radiance(self, si, w, cos_s, active):
-            if self.solid is None:
+            if self.luminaire is None:
                 return dr.select(cos_s > 0, self.radiance.eval(si, active) * self.scale, 0.0)
             return self._radiance_cos(si, w, cos_s, active) / dr.maximum(cos_s, self.grazing_cos)
 
@@ -206,9 +207,9 @@ def define(mi, dr):
             u, v = self._sample_point(spatial_sample)
             p = src.point(u, v)
             si = self._si(dr.zeros(mi.SurfaceInteraction3f).wavelengths, p, mi.Point2f(u, v))
-            texture = self.radiance if self.solid is None else self.intensity
+            texture = self.radiance if self.luminaire is None else self.intensity
             wavelengths, weight = texture.sample_spectrum(si, shifted(wavelength_sample), active)
-            if self.solid is None:
+            if self.luminaire is None:
                 local = mi.warp.square_to_cosine_hemisphere(direction_sample)
                 weight = weight * (self.scale * math.pi * src.area)
             else:
@@ -224,9 +225,9 @@ def define(mi, dr):
         def sample_wavelengths(self, si, sample, active=True):
             """Wavelengths and the radiance toward world-space ``si.wi`` (ptracer)."""
             src = self._geo()
-            texture = self.radiance if self.solid is None else self.intensity
+            texture = self.radiance if self.luminaire is None else self.intensity
             wavelengths, weight = texture.sample_spectrum(si, shifted(sample), active)
-            if self.solid is None:
+            if self.luminaire is None:
                 return wavelengths, weight * self.scale
             norm2 = dr.squared_norm(si.wi)
             w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))

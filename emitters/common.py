@@ -1,6 +1,7 @@
 """What every photometric plugin shares: file loading with a cache, reconstruction
 settings from scene properties, and direction sampling from a baked solid."""
 
+import collections
 import math
 import os
 import threading
@@ -9,8 +10,6 @@ import numpy as np
 
 import photometry
 
-_CACHE = {}
-_LOCK = threading.Lock()
 RECONSTRUCTION_DEFAULTS = {"levels": None, "tolerance": 0.008, "mode": "baked", "method": "lsq"}
 
 
@@ -31,14 +30,11 @@ def reconstruction_settings(props):
     return out
 
 
-def solid_and_sampler(filename, props, settings=None):
-    """A luminaire file's reconstructed solid (settings from the properties unless given) and
-    the direction sampler over its baked table."""
-    solid = load_solid(filename, tilt_deg=float(props.get("tilt_deg", 0.0)), **(settings or reconstruction_settings(props)))
-    table = getattr(solid, "table", None)
-    if table is None:
-        table = solid.baked((181, 361)).table
-    return solid, DirectionSampler(table, solid.frame)
+def luminaire(filename, props, settings=None):
+    """The shared luminaire of a file: its model now (parsed, so a bad file fails at load) and
+    its reconstructed solid and direction sampler once fitted (``Luminaire.solid``/``.sampler``)."""
+    return load_luminaire(filename, tilt_deg=float(props.get("tilt_deg", 0.0)),
+                          **(settings or reconstruction_settings(props)))
 
 
 def load_emission(emitter, props, settings=None):
@@ -55,17 +51,25 @@ def load_emission(emitter, props, settings=None):
         raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {emitter.grazing_cos}")
     if emitter.filename:
         emitter.intensity = props.get_emissive_texture("intensity", 1.0)
-        emitter.solid, emitter.sampler = solid_and_sampler(emitter.filename, props, settings)
+        emitter.luminaire = luminaire(emitter.filename, props, settings)
     else:
         emitter.radiance = props.get_emissive_texture("radiance", 1.0)
-        emitter.solid = emitter.sampler = None
+        emitter.luminaire = None
+
+
+def shares_luminaire(cls):
+    """Give an emitter class ``solid`` and ``sampler`` read through its shared ``luminaire``
+    (None for a Lambertian or isotropic source)."""
+    cls.solid = property(lambda self: None if self.luminaire is None else self.luminaire.solid)
+    cls.sampler = property(lambda self: None if self.luminaire is None else self.luminaire.sampler)
+    return cls
 
 
 def put_emission(emitter, callback):
     """``traverse`` of a surface luminaire: its scale and its radiance or intensity texture."""
     import mitsuba as mi
     callback.put("scale", emitter.scale, mi.ParamFlags.Differentiable)
-    if emitter.solid is None:
+    if emitter.luminaire is None:
         callback.put("radiance", emitter.radiance, mi.ParamFlags.Differentiable)
     else:
         callback.put("intensity", emitter.intensity, mi.ParamFlags.Differentiable)
@@ -107,15 +111,86 @@ def resolve(filename):
     return path
 
 
+class Luminaire:
+    """One file's photometric model, reconstructed solid and direction sampler, shared by every
+    emitter that uses the file with the same settings.
+
+    Mitsuba's loader builds plugins as tasks on Dr.Jit's thread pool, and a thread that waits
+    for a Dr.Jit kernel runs other queued tasks meanwhile, possibly another luminaire's
+    construction on top of its own. So nothing here ever waits while a scene loads: the first
+    emitter to ask fits the solid (once); every other one, on any thread or nested in the
+    fitting one, gets this handle at once and reads the solid at first use, when loading has
+    finished."""
+
+    def __init__(self, key, model):
+        self.key, self.model = key, model
+        self._done = threading.Event()
+        self._solid = self._sampler = self._error = None
+
+    def _build(self, settings):
+        try:
+            FIT_COUNT[self.key] += 1
+            solid = self.model.reconstruct(**settings)
+            table = getattr(solid, "table", None)
+            if table is None:
+                table = solid.baked((181, 361)).table
+            self._solid, self._sampler = solid, DirectionSampler(table, solid.frame)
+        except BaseException as e:
+            self._error = e
+            raise
+        finally:
+            self._done.set()
+
+    def _wait(self):
+        self._done.wait()
+        if self._error is not None:
+            raise photometry.PhotometryError(f"the solid of this luminaire could not be built: {self._error}",
+                                             self.key[0])
+
+    @property
+    def solid(self):
+        self._wait()
+        return self._solid
+
+    @property
+    def sampler(self):
+        self._wait()
+        return self._sampler
+
+
+_LUMINAIRES = {}
+_LOCK = threading.Lock()          # held for dictionary updates only, never around Dr.Jit work
+FIT_COUNT = collections.Counter()  # fits per (path, mtime, tilt, settings, variant): 1 however many emitters
+
+
+def load_luminaire(filename, tilt_deg=0.0, **settings):
+    """The shared ``Luminaire`` of a file and settings; the first caller fits it."""
+    import mitsuba as mi
+    path = resolve(filename)
+    # The sampler holds Dr.Jit arrays of the current variant: one entry per variant.
+    key = (path, os.path.getmtime(path), float(tilt_deg), tuple(sorted(settings.items())), mi.variant())
+    with _LOCK:
+        entry = _LUMINAIRES.get(key)
+        if entry is not None:
+            return entry
+    model = photometry.load(path, tilt_deg=tilt_deg)        # numpy only: no task runs meanwhile
+    with _LOCK:
+        entry = _LUMINAIRES.get(key)
+        if entry is not None:
+            return entry
+        entry = _LUMINAIRES[key] = Luminaire(key, model)
+    try:
+        entry._build(settings)
+    except BaseException:
+        with _LOCK:
+            _LUMINAIRES.pop(key, None)       # a later load tries again
+        raise
+    return entry
+
+
 def load_solid(filename, tilt_deg=0.0, **settings):
     """The reconstructed solid of a luminaire file, fitted once per file and settings."""
-    path = resolve(filename)
-    key = (path, os.path.getmtime(path), float(tilt_deg), tuple(sorted(settings.items())))
-    with _LOCK:
-        if key not in _CACHE:
-            model = photometry.load(path, tilt_deg=tilt_deg)
-            _CACHE[key] = model.reconstruct(**settings)
-        return _CACHE[key]
+    return load_luminaire(filename, tilt_deg, **settings).solid
 
 
 class DirectionSampler:

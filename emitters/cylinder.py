@@ -42,7 +42,7 @@ import photometry
 
 
 def define(mi, dr):
-    from .common import load_emission, offset_origin, put_emission, reconstruction_settings, rotate
+    from .common import load_emission, offset_origin, put_emission, reconstruction_settings, rotate, shares_luminaire
     from .point import spectral_tools
     from .subdivision import PlanarSource, normalised_fit
 
@@ -189,6 +189,7 @@ def define(mi, dr):
             return dr.if_stmt(args=(s0, s1, t0, t1), cond=depth > 0, true_fn=fit, false_fn=uniform,
                               label="tube_fit")
 
+    @shares_luminaire
     class PhotometricCylinder(mi.Emitter):
         def __init__(self, props):
             super().__init__(props)
@@ -245,7 +246,7 @@ def define(mi, dr):
 
         def _radiance(self, si, w, active):
             """Radiance toward the unit world direction w (the same over the whole tube)."""
-            if self.solid is None:
+            if self.luminaire is None:
                 return self.radiance.eval(si, active) * self.scale
             candela = self.solid.evaluate(rotate(mi, dr, self.frame_rows, w))
             return self.intensity.eval(si, active) * (self.scale * candela / self._projected_area(w))
@@ -433,10 +434,10 @@ def define(mi, dr):
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             p, n, area = self._surface_point(spatial_sample, with_caps=bool(self.caps))
-            texture = self.radiance if self.solid is None else self.intensity
+            texture = self.radiance if self.luminaire is None else self.intensity
             wavelengths, weight = texture.sample_spectrum(self._si(dr.zeros(mi.SurfaceInteraction3f).wavelengths),
                                                           shifted(wavelength_sample), active)
-            if self.solid is None:
+            if self.luminaire is None:
                 d = mi.Frame3f(n).to_world(mi.warp.square_to_cosine_hemisphere(direction_sample))
                 weight = weight * (self.scale * math.pi * area)
             else:
@@ -451,9 +452,9 @@ def define(mi, dr):
         def sample_wavelengths(self, si, sample, active=True):
             """Wavelengths and the radiance toward world-space ``si.wi`` (ptracer)."""
             self._geo()
-            texture = self.radiance if self.solid is None else self.intensity
+            texture = self.radiance if self.luminaire is None else self.intensity
             wavelengths, weight = texture.sample_spectrum(si, shifted(sample), active)
-            if self.solid is None:
+            if self.luminaire is None:
                 return wavelengths, weight * self.scale
             norm2 = dr.squared_norm(si.wi)
             w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))

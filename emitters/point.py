@@ -48,10 +48,11 @@ def spectral_tools(mi, dr):
 
 
 def define(mi, dr):
-    from .common import luminaire_frame, rotate, solid_and_sampler
+    from .common import luminaire, luminaire_frame, rotate, shares_luminaire
 
     _shifted = spectral_tools(mi, dr)
 
+    @shares_luminaire
     class PhotometricPoint(mi.Emitter):
         def __init__(self, props):
             super().__init__(props)
@@ -59,10 +60,7 @@ def define(mi, dr):
             self.intensity = props.get_emissive_texture("intensity", 1.0)
             self.scale = mi.Float(props.get("scale", 1.0))
             self.filename = props.get("filename", "")
-            if self.filename:
-                self.solid, self.sampler = solid_and_sampler(self.filename, props)
-            else:
-                self.solid = self.sampler = None
+            self.luminaire = luminaire(self.filename, props) if self.filename else None
             dr.make_opaque(self.scale)
             self._cache_frame()
 
@@ -83,7 +81,7 @@ def define(mi, dr):
 
         def _candela(self, local_dir):
             """Candela towards a unit local direction (1 for the isotropic point)."""
-            if self.solid is None:
+            if self.luminaire is None:
                 return mi.Float(1.0)
             return self.solid.evaluate(local_dir)
 
@@ -125,7 +123,7 @@ def define(mi, dr):
             si = dr.zeros(mi.SurfaceInteraction3f)
             wavelengths, weight = self.intensity.sample_spectrum(si, _shifted(wavelength_sample), active)
             weight = weight * self.scale
-            if self.sampler is None:
+            if self.luminaire is None:
                 local = mi.warp.square_to_uniform_sphere(direction_sample)
                 inv_pdf = mi.Float(4.0 * math.pi)
                 candela = mi.Float(1.0)
@@ -157,7 +155,7 @@ def define(mi, dr):
             """Wavelengths and the intensity towards world-space ``si.wi`` (ptracer's
             connection to the sensor); isotropic weight where ``si.wi`` is zero."""
             wavelengths, weight = self.intensity.sample_spectrum(si, _shifted(sample), active)
-            if self.solid is not None:
+            if self.luminaire is not None:
                 norm2 = dr.squared_norm(si.wi)
                 candela = self._candela(self._local(si.wi))
                 weight = weight * dr.select(norm2 > 0, candela, 1.0)

@@ -45,9 +45,32 @@ def wallwasher():
     return gamma, c, cd, {"LUMINAIRE": "Analytic asymmetric wall-washer, full 0-360"}
 
 
+def troffer():
+    """Recessed troffer: quadrant-symmetric 0-90, wider across the lamps (C = 90°) than along them."""
+    gamma = np.arange(0.0, 90.5, 5.0)
+    c = np.arange(0.0, 90.5, 22.5)
+    g, cc = np.radians(gamma)[None, :], np.radians(c)[:, None]
+    cd = 700.0 * np.cos(g) ** (1.0 + 2.0 * np.cos(cc) ** 2)
+    return gamma, c, cd, {"LUMINAIRE": "Analytic recessed troffer, quadrant symmetric"}
+
+
+def road():
+    """Road lantern: symmetric about the C90-C270 plane (LM-63 90-270), two lobes at γ ≈ 68°
+    40° either side of the road axis (C = 0°/180°), leaning to the street side (C = 90°)."""
+    gamma = np.arange(0.0, 90.5, 2.5)
+    c = np.arange(90.0, 270.5, 10.0)
+    g, cc = np.radians(gamma)[None, :], np.radians(c)[:, None]
+    along = np.exp(-((np.abs(np.cos(cc)) - np.cos(np.radians(40.0))) / 0.3) ** 2)
+    side = np.where(np.sin(cc) >= 0.0, 1.0, 0.25)
+    cd = 250.0 * np.cos(g) + 1400.0 * side * along * np.exp(-((g - np.radians(68.0)) / np.radians(11.0)) ** 2)
+    cd = np.where(g <= np.radians(89.9), cd, 0.0)
+    return gamma, c, cd, {"LUMINAIRE": "Analytic road lantern, symmetric about C90-C270"}
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
-    for name, make in (("spot", spot), ("batwing", batwing), ("wallwasher", wallwasher)):
+    for name, make in (("spot", spot), ("batwing", batwing), ("wallwasher", wallwasher),
+                       ("troffer", troffer), ("road", road)):
         gamma, c, cd, keywords = make()
         keywords["LUMCAT"] = name
         text = format_ies(gamma, c, cd, keywords=keywords)

@@ -1,7 +1,7 @@
 """Regenerate the regression references: every scene in scenes/ rendered small with fixed
 seeds, and tolerances derived from the measured noise.
 
-    python scripts/make_references.py [--res 48] [--spp 64] [--seeds 8]
+    python scripts/make_references.py [--res 48] [--spp 64] [--seeds 8] [--only SCENE.xml ...]
 
 For each scene: the reference (16 × the test's spp, seed 0) goes to
 tests/references/<scene>.exr; then `--seeds` renders at the test's spp (seeds 1..N) measure
@@ -37,6 +37,7 @@ def main():
     ap.add_argument("--res", type=int, default=48)
     ap.add_argument("--spp", type=int, default=64)
     ap.add_argument("--seeds", type=int, default=8)
+    ap.add_argument("--only", nargs="+", help="regenerate these scenes only (others keep their references)")
     args = ap.parse_args()
     import mitsuba as mi
     mi.set_variant("llvm_ad_rgb")
@@ -46,6 +47,10 @@ def main():
     os.makedirs(OUT, exist_ok=True)
     names = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
     table = {}
+    if args.only:
+        with open(os.path.join(OUT, "tolerances.json")) as f:
+            table = {k: v for k, v in json.load(f).items() if k in names}
+        names = [n for n in names if n in set(os.path.basename(o) for o in args.only)]
     for i, name in enumerate(names):
         path = os.path.join(SCENES, name)
         spp = args.spp
@@ -67,7 +72,7 @@ def main():
               f"tolerance {100 * mean_tol:.3f} %, block {block_tol:.2e} ({time.perf_counter() - start:.1f} s)",
               flush=True)
     with open(os.path.join(OUT, "tolerances.json"), "w") as f:
-        json.dump(table, f, indent=2)
+        json.dump(dict(sorted(table.items())), f, indent=2)
     print(f"wrote {len(names)} references and tolerances.json to {os.path.normpath(OUT)}")
 
 
