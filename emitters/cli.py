@@ -8,8 +8,50 @@ import sys
 import warnings
 
 
+class InputError(ValueError):
+    """A command-line input that cannot be used: one line naming the file and the problem."""
+
+
+def input_file(path, kind):
+    """Refuse, with one clear line, a path that is missing, a directory, unreadable or empty
+    before any reader sees it; ``kind`` names what was expected ("IES or EULUMDAT file")."""
+    import os
+    if not os.path.exists(path):
+        raise InputError(f"{path}: no such file (expected {kind})")
+    if os.path.isdir(path):
+        raise InputError(f"{path}: is a directory (expected {kind})")
+    try:
+        with open(path, "rb") as f:
+            head = f.read(1)
+    except OSError as e:
+        raise InputError(f"{path}: cannot read ({e.strerror or e}) (expected {kind})") from None
+    if not head:
+        raise InputError(f"{path}: empty file (expected {kind})")
+    return path
+
+
+def _load_scene(mi, path, params):
+    """A Mitsuba scene file, with Mitsuba's wrapped plugin errors cut to their clearest line."""
+    input_file(path, "a Mitsuba scene XML file")
+    try:
+        return mi.load_file(path, **params)
+    except Exception as e:
+        raise SceneError(f"{path}: {_first_line(e)}") from None
+
+
+def _defines(items):
+    params = {}
+    for item in items or []:
+        if "=" not in item:
+            raise InputError(f"-D expects KEY=VALUE, got {item!r}")
+        key, value = item.split("=", 1)
+        params[key] = value
+    return params
+
+
 def _info(args):
     import photometry
+    input_file(args.file, "an IES or EULUMDAT file")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", photometry.PhotometryWarning)
         model = photometry.load(args.file, tilt_deg=args.tilt_deg)
@@ -51,18 +93,7 @@ def _render(args):
     mi.set_variant(args.variant)
     import emitters
     emitters.register()
-    params = {}
-    for item in args.define or []:
-        if "=" not in item:
-            raise ValueError(f"-D expects key=value, got {item!r}")
-        key, value = item.split("=", 1)
-        params[key] = value
-    if not os.path.isfile(args.scene):
-        raise OSError(2, "No such file or directory", args.scene)
-    try:
-        scene = mi.load_file(args.scene, **params)
-    except Exception as e:  # Mitsuba wraps plugin errors: keep the first, clearest line
-        raise SceneError(f"{args.scene}: {_first_line(e)}") from None
+    scene = _load_scene(mi, args.scene, _defines(args.define))
     import drjit as dr
     mi.set_log_level(mi.LogLevel.Info)      # Mitsuba's own progress bar
     start = time.perf_counter()
@@ -77,7 +108,22 @@ def _render(args):
     png = os.path.splitext(out)[0] + ".png"
     write_preview(png, np.array(image), args.exposure)
     print(f"rendered {args.scene} ({args.variant}, {args.spp} spp) in {elapsed:.2f} s -> {out}, {png}")
+    if args.falsecolor:
+        _falsecolor(mi, args, scene, np.array(image), os.path.splitext(out)[0] + "_falsecolor.png")
     return 0
+
+
+def _falsecolor(mi, args, scene, image, path):
+    import os
+    from . import falsecolor
+    if args.quantity == "illuminance":
+        integrator = mi.load_dict({"type": "photometric_direct"})
+        values = falsecolor.pixel_illuminance(mi, scene, integrator)
+    else:
+        values = falsecolor.luminance(image)
+    falsecolor.write_png(path, values, args.quantity, tuple(args.range) if args.range else None, args.log,
+                         title=f"{os.path.basename(args.scene)}: {args.quantity}")
+    print(f"false colour ({args.quantity}{', log' if args.log else ''}) -> {path}")
 
 
 def exposure_scale(image, exposure=None):
@@ -115,12 +161,19 @@ def _render_parser(sub):
     p.add_argument("--variant", default="llvm_ad_rgb")
     p.add_argument("--exposure", type=float, default=None, help="preview exposure in EV (default: auto)")
     p.add_argument("-D", dest="define", action="append", metavar="KEY=VALUE", help="scene parameter")
+    p.add_argument("--falsecolor", action="store_true",
+                   help="also write OUT_falsecolor.png: false colour with a labelled scale bar")
+    p.add_argument("--quantity", choices=["luminance", "illuminance"], default="luminance",
+                   help="luminance of the image (cd/m²), or illuminance (lx) on the surface seen in each "
+                        "pixel from the photometric emitters (deterministic)")
+    p.add_argument("--range", nargs=2, type=float, metavar=("LO", "HI"), help="scale range (default: automatic)")
+    p.add_argument("--log", action="store_true", help="logarithmic scale")
     p.set_defaults(run=_render)
 
 
 def _compare(args):
     from .compare import METRICS, heatmap, read_image
-    a, b = read_image(args.a), read_image(args.b)
+    a, b = (read_image(input_file(path, "an image (EXR, PNG, ...)")) for path in (args.a, args.b))
     if a.shape != b.shape:
         raise ValueError(f"images differ in size: {args.a} is {a.shape}, {args.b} is {b.shape}")
     names = ["relmse", "psnr"] + (["flip"] if args.metric == "flip" or args.flip else [])
@@ -154,7 +207,7 @@ def _plot(args):
     import os
     import photometry
     from .plots import isolux_floor, polar_plot, solid_plot
-    model = photometry.load(args.file)
+    model = photometry.load(input_file(args.file, "an IES or EULUMDAT file"))
     if not (args.polar or args.solid or args.isolux):
         raise ValueError("nothing to plot: give --polar, --solid and/or --isolux OUT.png")
     name = os.path.basename(args.file)
@@ -206,13 +259,7 @@ def _illuminance(args):
         normal = [float(v) for v in args.normal.split(",")]
         if len(normal) != 3 or not any(normal):
             raise ValueError(f"--normal expects three numbers, not all zero, got {args.normal!r}")
-    if not os.path.isfile(args.scene):
-        raise OSError(2, "No such file or directory", args.scene)
-    params = dict(item.split("=", 1) for item in args.define or [])
-    try:
-        scene = mi.load_file(args.scene, **params)
-    except Exception as e:
-        raise SceneError(f"{args.scene}: {_first_line(e)}") from None
+    scene = _load_scene(mi, args.scene, _defines(args.define))
     integrator = mi.load_dict({"type": "photometric_direct", "threshold_sr": args.threshold_sr,
                                "occlusion_depth": args.occlusion_depth})
     points, a, b, others = lux.grid_points(axis, offset, extent, n, m)
@@ -256,16 +303,31 @@ _EXTRA = [_render_parser, _compare_parser, _plot_parser, _illuminance_parser]
 
 
 def main(argv=None):
+    """Run a subcommand. Bad input: exit 2 and one stderr line naming the file and the
+    problem. Warnings (a luminaire's, numpy's, Python's) never reach stderr as Python prints
+    them: each is one ``photometric: warning:`` line after the command succeeded."""
     import photometry
     args = build_parser().parse_args(argv)
-    try:
-        return args.run(args)
-    except (photometry.PhotometryError, OSError, ValueError, SceneError) as e:
-        print(f"photometric: error: {e}", file=sys.stderr)
-        return 2
-    except photometry.llvm.LLVMError as e:
-        print(f"photometric: error: {e}", file=sys.stderr)
-        return 2
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warnings.filterwarnings("ignore", category=ResourceWarning)
+        try:
+            with np.errstate(all="ignore"):
+                status = args.run(args)
+        except (photometry.PhotometryError, OSError, ValueError, SceneError, photometry.llvm.LLVMError) as e:
+            print(f"photometric: error: {_one_line(e)}", file=sys.stderr)
+            return 2
+    seen = set()
+    for w in caught:
+        text = _one_line(w.message)
+        if text not in seen:
+            seen.add(text)
+            print(f"photometric: warning: {text}", file=sys.stderr)
+    return status
+
+
+def _one_line(e):
+    return " ".join(str(e).split()) or type(e).__name__
 
 
 if __name__ == "__main__":

@@ -9,7 +9,11 @@ def read_image(path):
     import mitsuba as mi
     if mi.variant() is None:
         mi.set_variant("llvm_ad_rgb")
-    img = np.array(mi.Bitmap(str(path)), dtype=np.float64)
+    try:
+        img = np.array(mi.Bitmap(str(path)), dtype=np.float64)
+    except RuntimeError as e:   # Mitsuba's reader: "[Bitmap] ... unknown file format" and the like
+        reason = str(e).strip().splitlines()[-1] if str(e).strip() else "unreadable"
+        raise ValueError(f"{path}: not an image Mitsuba can read ({reason.split('] ')[-1]})") from None
     return img if img.ndim == 3 else img[..., None]
 
 

@@ -33,7 +33,8 @@ def load(path, tilt_deg=0.0):
     """Read an IES (.ies) or EULUMDAT (.ldt) file; the format is chosen by extension,
     else by content. ``tilt_deg`` is the lamp tilt used with an IES TILT table."""
     try:
-        raw = open(path, "rb").read()
+        with open(path, "rb") as f:
+            raw = f.read()
     except OSError as e:
         raise PhotometryError(f"cannot read file: {e.strerror}", path) from None
     if _looks_like_ldt(path, raw):

@@ -42,8 +42,16 @@ def check_candela(candela, path, warnings, line=None):
     return c
 
 
-def consistent_poles(theta_deg, grid, path, warnings):
-    """A pole is one direction: planes that disagree there get their mean, with a warning."""
+def scaled_candela(values, factor):
+    """The file's values times its factors; an overflow becomes inf, which check_candela refuses
+    with the file and line (numpy's floating-point warning would only repeat it, unclearly)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        return np.asarray(values, dtype=np.float64) * factor
+
+
+def consistent_poles(theta_deg, grid, path, warnings, photometric_type="C"):
+    """A pole is one direction: planes that disagree there get their mean, with a warning that
+    names the pole in the file's own angles (γ for Type C, H = ±90° for Types A and B)."""
     grid = np.array(grid, dtype=np.float64)
     if grid.shape[0] < 2:
         return grid
@@ -52,7 +60,9 @@ def consistent_poles(theta_deg, grid, path, warnings):
             continue
         col = grid[:, j]
         if col.max() - col.min() > 1e-6 * max(col.max(), 1.0):
-            warn(warnings, f"the planes disagree at the pole θ = {theta_deg[j]:g}° ({col.min():g}..{col.max():g} cd, "
+            pole = (f"vertical angle {theta_deg[j]:g}°" if photometric_type == "C"
+                    else f"horizontal angle H = {90.0 - theta_deg[j]:g}°")
+            warn(warnings, f"the planes disagree at the pole, {pole} ({col.min():g}..{col.max():g} cd, "
                  "one direction); their mean is used", path)
             grid[:, j] = col.mean()
     return grid

@@ -6,7 +6,7 @@ import re
 import numpy as np
 
 from .errors import PhotometryError, warn
-from .grid import check_candela, consistent_poles, expand_type_ab, expand_type_c
+from .grid import check_candela, consistent_poles, expand_type_ab, expand_type_c, scaled_candela
 from .model import LuminousOpening, Photometry
 from .tokens import MAX_VALUES, TokenStream, decode, split_lines, text_lines
 
@@ -120,7 +120,8 @@ def read_ies(path, data=None, tilt_deg=0.0):
         tilt_path = os.path.join(os.path.dirname(os.path.abspath(path)), tilt_spec)
         if not os.path.isfile(tilt_path):
             raise PhotometryError(f"TILT file {tilt_spec!r} not found next to the IES file ({tilt_path})", path, tilt_line + 1)
-        tilt_lines = split_lines(decode(open(tilt_path, "rb").read()))
+        with open(tilt_path, "rb") as f:
+            tilt_lines = split_lines(decode(f.read()))
         tilt = _read_tilt(TokenStream(tilt_lines, 1, tilt_path), tilt_path, tilt_spec)
 
     n_lamps = tokens.integer("number of lamps")
@@ -171,13 +172,13 @@ def read_ies(path, data=None, tilt_deg=0.0):
         factor *= tilt["factor"]
     if factor < 0:
         raise PhotometryError(f"negative candela multiplier {factor:g}", path, header_line)
-    candela = check_candela(values * factor, path, warnings, values_line)
+    candela = check_candela(scaled_candela(values, factor), path, warnings, values_line)
     kind = _TYPES[ptype]
     if kind == "C":
         symmetry, phi, theta, grid = expand_type_c(horizontal, vertical, candela, path, warnings, angle_line)
     else:
         symmetry, phi, theta, grid = expand_type_ab(horizontal, vertical, candela, path, warnings, angle_line)
-    grid = consistent_poles(theta, grid, path, warnings)
+    grid = consistent_poles(theta, grid, path, warnings, kind)
     return Photometry(
         path=path, format="ies", version=version, photometric_type=kind, symmetry=symmetry,
         theta_deg=theta, phi_deg=phi, candela=grid, full_azimuth=(kind == "C"),

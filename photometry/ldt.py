@@ -5,7 +5,7 @@ import re
 import numpy as np
 
 from .errors import PhotometryError, warn
-from .grid import check_angles, check_candela, consistent_poles, expand_type_c
+from .grid import check_angles, check_candela, consistent_poles, expand_type_c, scaled_candela
 from .model import LuminousOpening, Photometry
 from .tokens import MAX_VALUES, TokenStream, text_lines
 
@@ -158,7 +158,7 @@ def read_ldt(path, data=None, tilt_deg=0.0):
 
     first = sets[0]
     absolute = first["lamps"] < 0
-    candela = check_candela(values * conversion * first["flux_lm"] / 1000.0, path, warnings, values_line)
+    candela = check_candela(scaled_candela(values, conversion * first["flux_lm"] / 1000.0), path, warnings, values_line)
     if isym == 1 or (isym == 0 and mc == 1):
         c_full, v_full = np.array([0.0]), candela[:1]
     else:

@@ -64,3 +64,18 @@ def check_drjit():
     problem = os.environ.get("PHOTOMETRY_LLVM_PROBLEM")
     if problem and not os.environ.get("DRJIT_LIBLLVM_PATH"):
         raise LLVMError(problem)
+
+
+def main():
+    """``python -m photometry.llvm``: print the libLLVM Dr.Jit will use; exit 1 (with the fix on
+    stderr) when there is none that works. setup.sh asks this before installing anything."""
+    path = configure() or os.environ.get("DRJIT_LIBLLVM_PATH")
+    if path:
+        print(path)
+        return 0
+    print(os.environ.get("PHOTOMETRY_LLVM_PROBLEM") or f"no libLLVM found: {FIX}", file=sys.stderr)
+    return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

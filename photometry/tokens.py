@@ -32,7 +32,10 @@ def decode(raw):
 def text_lines(path, data, kind):
     """The lines of a photometric text file (`data` as bytes, or read from `path`);
     empty or binary input is a PhotometryError naming what was expected."""
-    raw = open(path, "rb").read() if data is None else data
+    if data is None:
+        with open(path, "rb") as f:
+            data = f.read()
+    raw = data
     if not raw.strip():
         raise PhotometryError(f"empty file: expected {kind} header", path, 1)
     if b"\x00" in raw[:4096]:

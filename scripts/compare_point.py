@@ -1,5 +1,7 @@
 """Render the Lambertian (isotropic) and photometric point scenes and write a labelled
-side-by-side PNG with render times (same exposure for both).
+side-by-side PNG with render times: the images at one exposure that keeps the brightest
+lit surface of either below clipping, and under them false-colour luminance (cd/m²) on one
+logarithmic scale with its colour bar.
 
     python scripts/compare_point.py [--spp 64] [--out out/compare_point.png]
 """
@@ -23,26 +25,35 @@ def render(mi, dr, path, spp):
     img = mi.render(scene, spp=spp, seed=1)
     dr.eval(img)
     dr.sync_thread()
-    return np.array(img), time.perf_counter() - start
+    seconds = time.perf_counter() - start
+    from emitters.falsecolor import emitter_mask
+    return np.array(img), seconds, emitter_mask(mi, scene)
 
 
 def side_by_side(panels, out, title):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from emitters.cli import exposure_scale
-    k = exposure_scale(panels[0][1])
-    fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 4.6))
-    for ax, (label, img, seconds) in zip(np.atleast_1d(axes), panels):
+    from emitters import falsecolor
+    lum = [falsecolor.luminance(img) for _, img, _, _ in panels]
+    lit = [v[~mask] for v, (*_, mask) in zip(lum, panels)]        # surfaces, not the lamps seen
+    # One exposure for all: the 99.9th percentile of the brightest lit surfaces at 0.95
+    # (directly seen luminaires and fireflies may clip, lit surfaces do not).
+    k = 0.95 / max(max(float(np.percentile(v, 99.9)), 1e-30) for v in lit)
+    hi = max(falsecolor.auto_range(v)[1] for v in lit)
+    n = len(panels)
+    fig, axes = plt.subplots(2, n, figsize=(4.2 * n + 0.8, 8.4), squeeze=False)
+    for i, (label, img, seconds, _) in enumerate(panels):
         srgb = np.clip(img[..., :3] * k, 0, 1)
         srgb = np.where(srgb <= 0.0031308, 12.92 * srgb, 1.055 * srgb ** (1 / 2.4) - 0.055)
-        ax.imshow(srgb)
-        ax.set_title(f"{label}\n{seconds:.2f} s", fontsize=10)
-        ax.axis("off")
+        axes[0, i].imshow(srgb)
+        axes[0, i].set_title(f"{label}\n{seconds:.2f} s", fontsize=10)
+        axes[0, i].axis("off")
+        im = falsecolor.draw(axes[1, i], lum[i], "luminance", (hi / 300.0, hi), log=True, colorbar=False)
+    fig.colorbar(im, ax=list(axes[1]), label=falsecolor.UNITS["luminance"], fraction=0.03, pad=0.02)
     fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0, 1, 0.95))
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    fig.savefig(out, dpi=100)
+    fig.savefig(out, dpi=100, bbox_inches="tight")
     print(f"wrote {out}")
 
 
@@ -61,9 +72,9 @@ def compare(scenes, default_out, plugin, doc):
     emitters.register()
     panels = []
     for i, (label, name) in enumerate(scenes):
-        img, seconds = render(mi, dr, os.path.join(SCENES, name), args.spp)
+        img, seconds, mask = render(mi, dr, os.path.join(SCENES, name), args.spp)
         print(f"[{i + 1}/{len(scenes)}] {name}: {seconds:.2f} s at {args.spp} spp", flush=True)
-        panels.append((label, img, seconds))
+        panels.append((label, img, seconds, mask))
     side_by_side(panels, args.out, f"{plugin}, {args.spp} spp, {args.variant}")
 
 

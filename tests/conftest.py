@@ -3,7 +3,10 @@ import re
 
 import pytest
 
-REAL = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "..", "shared", "photometry", "real"))
+# The real-file corpus lives outside the repository (../shared/photometry/real beside the
+# checkout, or wherever PHOTOMETRY_REAL_DIR points); tests that need it skip without it.
+REAL = os.path.normpath(os.environ.get("PHOTOMETRY_REAL_DIR") or os.path.join(
+    os.path.dirname(__file__), "..", "..", "shared", "photometry", "real"))
 SCENES = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "scenes"))
 
 
@@ -25,8 +28,13 @@ needs_real = pytest.mark.skipif(not os.path.isdir(REAL), reason=f"real photometr
 
 def sources_reference():
     """{file: reference lumens} from SOURCES.md (flux~ for IES, integrated % x lamp flux for LDT),
-    with the number of significant digits given, to size the rounding tolerance."""
-    text = open(os.path.join(REAL, "SOURCES.md"), encoding="utf-8").read()
+    with the number of significant digits given, to size the rounding tolerance; empty without
+    the corpus."""
+    path = os.path.join(REAL, "SOURCES.md")
+    if not os.path.isfile(path):
+        return {}
+    with open(path, encoding="utf-8") as f:
+        text = f.read()
     refs = {}
     for m in re.finditer(r"^- `([^`]+)` <-.*?\n(.*?)(?=^- `|^## |\Z)", text, re.S | re.M):
         name, block = m.group(1), m.group(2)

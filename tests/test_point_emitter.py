@@ -3,6 +3,7 @@ Mitsuba's point light, ptracer vs path, RGB vs spectral, no NaN in hard places."
 
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -191,7 +192,7 @@ def test_cli_render_writes_exr_and_png(tmp_path):
     assert img.shape[:2] == (32, 32) and np.all(np.isfinite(img)) and img.max() > 0
     assert (tmp_path / "r.png").exists()
     bad = tmp_path / "bad.xml"
-    bad.write_text(open(os.path.join(SCENES, "point_photometric.xml")).read().replace("wallwasher.ies", "missing.ies"))
+    bad.write_text(Path(SCENES, "point_photometric.xml").read_text().replace("wallwasher.ies", "missing.ies"))
     r = subprocess.run([sys.executable, "-m", "emitters.cli", "render", str(bad)], capture_output=True, text=True)
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "luminaire file not found" in r.stderr
 

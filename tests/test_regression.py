@@ -14,7 +14,8 @@ from conftest import SCENES
 from emitters.regression import statistics
 
 REFS = os.path.join(os.path.dirname(__file__), "references")
-TOLERANCES = json.load(open(os.path.join(REFS, "tolerances.json")))
+with open(os.path.join(REFS, "tolerances.json")) as _f:
+    TOLERANCES = json.load(_f)
 NAMES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
 
 

@@ -5,6 +5,7 @@ exception, a hang or a huge allocation."""
 
 import math
 import os
+from pathlib import Path
 import re
 import warnings
 
@@ -41,7 +42,7 @@ def read(name, data):
 
 
 def base_ies():
-    return open(BUNDLED, "rb").read()
+    return Path(BUNDLED).read_bytes()
 
 
 def test_truncated_at_every_position():
@@ -82,7 +83,7 @@ def test_mutated_numbers(data):
 @FUZZ
 @given(st.data())
 def test_mutated_ldt_lines(data):
-    lines = open(SMALL_LDT, "rb").read().split(b"\n")
+    lines = Path(SMALL_LDT).read_bytes().split(b"\n")
     for _ in range(data.draw(st.integers(1, 3))):
         i = data.draw(st.integers(0, len(lines) - 1))
         lines[i] = data.draw(st.sampled_from([b"nan", b"inf", b"1e308", b"-5", b"0", b"", b"abc", b"99999999",

@@ -1,0 +1,110 @@
+"""False-colour pictures as lighting designers read them (Radiance's ``falsecolor``, the
+false-colour views of DIALux and Relux): luminance in cd/m² of a rendered image, or
+illuminance in lux on the surface seen in each pixel, on a linear or logarithmic scale
+with a labelled colour bar."""
+
+import os
+
+import numpy as np
+
+LUMA = np.array([0.2126, 0.7152, 0.0722])
+UNITS = {"luminance": "luminance (cd/m²)", "illuminance": "illuminance (lx)"}
+
+
+def luminance(image):
+    """cd/m² of a linear RGB image (photometric units throughout: Y is luminance)."""
+    img = np.asarray(image, dtype=np.float64)
+    return img[..., :3] @ LUMA if img.shape[-1] >= 3 else img[..., 0]
+
+
+def auto_range(values, log=False):
+    """(lo, hi): hi at the 99.5th percentile of the finite, positive values, so a directly
+    seen luminaire or a firefly does not squeeze the scale; lo is 0, or hi/1000 on a log scale."""
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v) & (v > 0)]
+    hi = float(np.percentile(v, 99.5)) if v.size else 1.0
+    hi = hi if hi > 0 else 1.0
+    return (hi / 1000.0 if log else 0.0), hi
+
+
+def _norm(lo, hi, log):
+    from matplotlib.colors import LogNorm, Normalize
+    if log:
+        if not lo > 0:
+            raise ValueError(f"a logarithmic scale needs a positive lower bound, got --range {lo:g} {hi:g}")
+        return LogNorm(vmin=lo, vmax=hi, clip=True)
+    return Normalize(vmin=lo, vmax=hi, clip=True)
+
+
+def draw(ax, values, quantity="luminance", value_range=None, log=False, colorbar=True):
+    """Draw one false-colour panel on matplotlib axes; pixels without a value (NaN: no
+    receiver there) are black. Returns the image artist."""
+    import matplotlib.pyplot as plt
+    if quantity not in UNITS:
+        raise ValueError(f"quantity must be one of {sorted(UNITS)}, got {quantity!r}")
+    lo, hi = value_range if value_range is not None else auto_range(values, log)
+    if not hi > lo:
+        raise ValueError(f"--range needs LO < HI, got {lo:g} {hi:g}")
+    cmap = plt.get_cmap("turbo").with_extremes(bad="black")
+    shown = np.where(np.asarray(values) > 0, values, np.nan) if log else values
+    im = ax.imshow(np.ma.masked_invalid(shown), cmap=cmap, norm=_norm(lo, hi, log), interpolation="nearest")
+    ax.axis("off")
+    if colorbar:
+        ax.figure.colorbar(im, ax=ax, label=UNITS[quantity], fraction=0.046, pad=0.03)
+    return im
+
+
+def write_png(path, values, quantity="luminance", value_range=None, log=False, title=""):
+    """A false-colour PNG with its scale bar."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    h, w = np.shape(values)[:2]
+    fig, ax = plt.subplots(figsize=(4.8 * max(w / h, 0.6) + 1.2, 4.8))
+    draw(ax, values, quantity, value_range, log)
+    finite = np.asarray(values)[np.isfinite(values)]
+    if finite.size:
+        title = f"{title}\n" if title else ""
+        ax.set_title(f"{title}mean {finite.mean():.3g}, max {finite.max():.3g} "
+                     f"{'cd/m²' if quantity == 'luminance' else 'lx'}", fontsize=9)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _pixel_rays(mi, sensor):
+    import drjit as dr
+    w, h = sensor.film().crop_size()
+    idx = dr.arange(mi.UInt32, w * h)
+    x, y = mi.Float(idx % w) + 0.5, mi.Float(idx // w) + 0.5
+    ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(x / w, y / h), mi.Point2f(0.5))
+    return ray, w, h
+
+
+def emitter_mask(mi, scene, sensor=None):
+    """Pixels that see a luminaire directly (the centre ray hits one, or a neighbour's does: a
+    pixel on a lamp's edge is partly lamp): exposure and scale ranges leave them out, so the lit
+    surfaces, not the lamps themselves, set them."""
+    ray, w, h = _pixel_rays(mi, sensor or scene.sensors()[0])
+    si = scene.ray_intersect(ray)
+    hit = np.pad(np.array(si.is_valid() & si.shape.is_emitter()).reshape(h, w), 1)
+    return np.any([hit[1 + dy:h + 1 + dy, 1 + dx:w + 1 + dx] for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
+
+
+def pixel_illuminance(mi, scene, integrator, sensor=None):
+    """Lux on the surface seen through each pixel centre (one camera ray per pixel), on the
+    side facing the camera, from the scene's photometric emitters (``photometric_direct``,
+    deterministic, with their shadows). NaN where the ray leaves the scene."""
+    import drjit as dr
+    ray, w, h = _pixel_rays(mi, sensor or scene.sensors()[0])
+    si = scene.ray_intersect(ray)
+    n = mi.Normal3f(si.n)
+    n = dr.select(dr.dot(n, ray.d) > 0, -n, n)
+    si.n = n
+    si.sh_frame = mi.Frame3f(n)
+    value = np.array(integrator.illuminance(scene, si, si.is_valid()), dtype=np.float64)
+    value = value.reshape(-1, w * h) if value.ndim > 1 else value[None, :]
+    lux = LUMA @ value if value.shape[0] == 3 else value.mean(axis=0)
+    lux = np.where(np.array(si.is_valid()), lux, np.nan)
+    return lux.reshape(h, w)

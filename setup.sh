@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Set up mitsuba-photometric on this machine, saying what it does:
+#   1. the package, editable, into the active Python (a virtualenv, say) with one extra;
+#   2. an LLVM that Dr.Jit can use (>= 16; LLVM 15, Debian 12's default, crashes renders):
+#      nothing is installed when one is found, else Debian/Ubuntu's libllvm19 through apt
+#      (with sudo when not root).
+#
+#   ./setup.sh          # with the plots extra (the figure scripts)
+#   ./setup.sh test     # with the test extra (pytest, hypothesis, matplotlib, FLIP)
+set -euo pipefail
+cd "$(dirname "$0")"
+extra="${1:-plots}"
+py="${PYTHON:-python3}"
+
+echo "setup: installing mitsuba-photometric[$extra] into $("$py" -c 'import sys; print(sys.prefix)')"
+"$py" -m pip install -q -e ".[$extra]"
+
+if found=$("$py" -m photometry.llvm 2>/dev/null); then
+    echo "setup: a working LLVM is already here ($found): nothing installed system-wide"
+    exit 0
+fi
+echo "setup: no LLVM >= 16 found (Dr.Jit's LLVM backend needs one)"
+if ! command -v apt-get >/dev/null 2>&1; then
+    echo "setup: no apt-get on this machine: install LLVM >= 16 and set DRJIT_LIBLLVM_PATH to its libLLVM" >&2
+    exit 1
+fi
+sudo=""
+if [ "$(id -u)" != 0 ]; then
+    sudo="sudo"
+    echo "setup: apt-get needs root: asking sudo"
+fi
+export DEBIAN_FRONTEND=noninteractive
+pick() { for v in 19 18 17 16; do
+             if apt-cache show "libllvm$v" >/dev/null 2>&1; then echo "libllvm$v"; return 0; fi
+         done; return 1; }
+if ! pkg=$(pick); then
+    echo "setup: apt-get update"
+    $sudo apt-get update -qq
+    pkg=$(pick) || { echo "setup: apt offers no libllvm16..19: install LLVM >= 16 by hand" >&2; exit 1; }
+fi
+echo "setup: apt-get install $pkg"
+$sudo apt-get install -y -qq "$pkg" >/dev/null
+found=$("$py" -m photometry.llvm) || { echo "setup: $pkg installed, but still no usable LLVM" >&2; exit 1; }
+echo "setup: installed $pkg: Dr.Jit will use $found"
