@@ -15,7 +15,8 @@ py="${PYTHON:-python3}"
 echo "setup: installing mitsuba-photometric[$extra] into $("$py" -c 'import sys; print(sys.prefix)')"
 "$py" -m pip install -q -e ".[$extra]"
 
-if found=$("$py" -m photometry.llvm 2>/dev/null); then
+llvm() { "$py" -c 'import sys, photometry.llvm as llvm; sys.exit(llvm.main())'; }
+if found=$(llvm 2>/dev/null); then
     echo "setup: a working LLVM is already here ($found): nothing installed system-wide"
     exit 0
 fi
@@ -39,6 +40,6 @@ if ! pkg=$(pick); then
     pkg=$(pick) || { echo "setup: apt offers no libllvm16..19: install LLVM >= 16 by hand" >&2; exit 1; }
 fi
 echo "setup: apt-get install $pkg"
-$sudo apt-get install -y -qq "$pkg" >/dev/null
-found=$("$py" -m photometry.llvm) || { echo "setup: $pkg installed, but still no usable LLVM" >&2; exit 1; }
+$sudo apt-get install -y -qq "$pkg" >/dev/null 2> >(grep -v '^debconf: delaying' >&2)
+found=$(llvm) || { echo "setup: $pkg installed, but still no usable LLVM" >&2; exit 1; }
 echo "setup: installed $pkg: Dr.Jit will use $found"

@@ -67,8 +67,8 @@ def check_drjit():
 
 
 def main():
-    """``python -m photometry.llvm``: print the libLLVM Dr.Jit will use; exit 1 (with the fix on
-    stderr) when there is none that works. setup.sh asks this before installing anything."""
+    """Print the libLLVM Dr.Jit will use; exit status 1 (with the fix on stderr) when there is
+    none that works. setup.sh asks this before installing anything."""
     path = configure() or os.environ.get("DRJIT_LIBLLVM_PATH")
     if path:
         print(path)
@@ -76,6 +76,3 @@ def main():
     print(os.environ.get("PHOTOMETRY_LLVM_PROBLEM") or f"no libLLVM found: {FIX}", file=sys.stderr)
     return 1
 
-
-if __name__ == "__main__":
-    sys.exit(main())
