@@ -56,6 +56,8 @@ def _info(args):
         warnings.simplefilter("ignore", photometry.PhotometryWarning)
         model = photometry.load(args.file, tilt_deg=args.tilt_deg)
     info = model.info()
+    if args.solid:
+        info["solid"] = model.reconstruct().info()
     if args.json:
         print(json.dumps(info, indent=2))
         return 0
@@ -66,6 +68,15 @@ def _info(args):
     print(f"  flux {info['lumens_integrated']:.1f} lm (zonal), {rated}, multiplier {info['multiplier']:g}")
     print(f"  peak {info['max_candela']:.1f} cd, beam {info['beam_angle_deg']:.1f} deg, field {info['field_angle_deg']:.1f} deg")
     print(f"  luminous opening {opening['shape']} {opening['width_m']:g} x {opening['length_m']:g} x {opening['height_m']:g} m")
+    if info["symmetry_detected"] != info["symmetry"]:
+        print(f"  symmetry of the data: {info['symmetry_detected']} (fitted as such)")
+    if args.solid:
+        q = info["solid"]
+        md = q["model_deviation"]
+        print(f"  solid: {q['kernels']} kernels, {q['bytes'] / 1024:.1f} KB, fitted in {q['fit_time_s']:.2f} s as "
+              f"{q['symmetry_fitted']}; measured directions within {100 * q['max_error_measured']:.2f} % of peak; "
+              f"bilinear model within {100 * md['max']:.2f} % (99 %: {100 * md['p99']:.2f} %, median "
+              f"{100 * md['median']:.3f} %); flux {100 * q['flux_error']:+.2f} %; peak x{q['overshoot']:.3f}")
     if info["tilt"]:
         print(f"  TILT {info['tilt']['source']}: factor {info['tilt']['factor']:g} at {info['tilt']['lamp_tilt_deg']:g} deg")
     for w in info["warnings"]:
@@ -80,6 +91,8 @@ def build_parser():
     p.add_argument("file")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--tilt-deg", type=float, default=0.0, help="lamp tilt for TILT tables (degrees)")
+    p.add_argument("--solid", action="store_true",
+                   help="also reconstruct the solid and report what it achieved (errors, flux, overshoot, size)")
     p.set_defaults(run=_info)
     for extra in _EXTRA:
         extra(sub)

@@ -190,15 +190,19 @@ def read_ies(path, data=None, tilt_deg=0.0):
 
 
 def format_ies(vertical_deg, horizontal_deg, candela, keywords=None, lumens_per_lamp=-1.0,
-               n_lamps=1, multiplier=1.0, opening_m=(0.0, 0.0, 0.0), watts=0.0, per_line=10):
-    """LM-63-2002 text for a Type C candela grid ``candela[n_horizontal, n_vertical]``."""
+               n_lamps=1, multiplier=1.0, opening_m=(0.0, 0.0, 0.0), watts=0.0, per_line=10,
+               photometric_type="C"):
+    """LM-63-2002 text for a candela grid ``candela[n_horizontal, n_vertical]`` (Type C by
+    default; "B" or "A" for those types, angles H and V as the file lists them)."""
     candela = np.asarray(candela, dtype=np.float64)
     keywords = dict(keywords or {})
     keywords.setdefault("TEST", "generated")
     keywords.setdefault("MANUFAC", "mitsuba-photometric")
     out = ["IESNA:LM-63-2002"] + [f"[{k}] {v}" for k, v in keywords.items()] + ["TILT=NONE"]
     w, l, h = opening_m
-    out.append(f"{n_lamps} {lumens_per_lamp:g} {multiplier:g} {len(vertical_deg)} {len(horizontal_deg)} 1 2 {w:g} {l:g} {h:g}")
+    code = {"C": 1, "B": 2, "A": 3}[photometric_type]
+    out.append(f"{n_lamps} {lumens_per_lamp:g} {multiplier:g} {len(vertical_deg)} {len(horizontal_deg)} {code} 2 "
+               f"{w:g} {l:g} {h:g}")
     out.append(f"1.0 1.0 {watts:g}")
 
     def rows(values):

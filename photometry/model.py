@@ -225,6 +225,50 @@ class Photometry:
         """Full angle within which the intensity stays above 10% of the peak."""
         return self._spread_angle(0.1)
 
+    # -- symmetry -----------------------------------------------------------
+    def _mirror_holds(self, axis, tol):
+        """I(u) = I(u with component ``axis`` negated) at every node, within tol (cd)."""
+        th, ph = np.meshgrid(self.theta_deg, self.phi_deg)
+        t, p = np.radians(th), np.radians(ph)
+        u = np.stack([np.sin(t) * np.cos(p), np.sin(t) * np.sin(p), np.cos(t)], -1)
+        u[..., axis] = -u[..., axis]
+        theta = np.degrees(np.arctan2(np.hypot(u[..., 0], u[..., 1]), u[..., 2]))
+        phi = np.degrees(np.arctan2(u[..., 1], u[..., 0]))
+        if self.full_azimuth:
+            phi = np.mod(phi, 360.0)
+            phi = np.where(phi > self.phi_deg[-1], phi - 360.0, phi)
+        # Outside the measured range there is nothing to compare with: the range itself breaks it.
+        inside = ((theta >= self.theta_deg[0] - 1e-9) & (theta <= self.theta_deg[-1] + 1e-9)
+                  & (phi >= self.phi_deg[0] - 1e-9) & (phi <= self.phi_deg[-1] + 1e-9))
+        if not np.all(inside | (self.candela == 0.0)):
+            return False
+        mirrored = self.sample_canonical(np.clip(theta, self.theta_deg[0], self.theta_deg[-1]),
+                                         np.clip(phi, self.phi_deg[0], self.phi_deg[-1]))
+        return bool(np.all(np.abs(mirrored - self.candela) <= tol))
+
+    def detected_symmetry(self, rel_tol=5e-4):
+        """The largest symmetry of the candela data itself (within ``rel_tol`` of the peak,
+        the precision files are written with), whatever the listed angles declare: two
+        identical planes at 0° and 360° are rotational content. Type C: rotational, quadrant,
+        bilateral_0_180, bilateral_90_270 or none; Types A/B: lateral_vertical, lateral,
+        vertical or none. It always includes the declared symmetry."""
+        tol = rel_tol * max(self.max_candela, 1e-300)
+        if self.photometric_type == "C":
+            if self.full_azimuth and np.all(np.abs(self.candela - self.candela[:1]) <= tol):
+                return "rotational"
+            mirrors = {"bilateral_0_180": 1, "bilateral_90_270": 0}
+            held = {name for name, axis in mirrors.items()
+                    if self.symmetry in (name, "quadrant") or self._mirror_holds(axis, tol)}
+            if len(held) == 2:
+                return "quadrant"
+            return held.pop() if held else "none"
+        mirrors = {"lateral": 2, "vertical": 1}
+        held = {name for name, axis in mirrors.items()
+                if self.symmetry in (name, "lateral_vertical") or self._mirror_holds(axis, tol)}
+        if len(held) == 2:
+            return "lateral_vertical"
+        return held.pop() if held else "none"
+
     # -- reconstruction ---------------------------------------------------
     def reconstruct(self, **settings):
         """The smooth photometric solid of this grid (see ``photometry.reconstruction``)."""
@@ -239,6 +283,7 @@ class Photometry:
             "version": self.version,
             "photometric_type": self.photometric_type,
             "symmetry": self.symmetry,
+            "symmetry_detected": self.detected_symmetry(),
             "n_vertical": int(len(self.vertical_deg)),
             "n_horizontal": int(len(self.horizontal_deg)),
             "multiplier": self.multiplier,

@@ -16,11 +16,20 @@ Two ways to find the kernel weights are offered:
   or to preserve the level's flux (``delta_omega="flux"``). 5 levels from 90°.
 * ``method="lsq"`` (default): per-kernel weights by damped least squares over
   the measured points (weighted ×10) and the pre-interpolated directions, with
-  the zonal flux as a constraint row; levels are added until every measured
-  direction is within ``tolerance`` × peak (up to 9 levels, finest 0.35°), and
-  kernels whose support sees no residual are pruned. REFERENCE.md records why:
-  the published form reaches 1 % of peak on 2 of 9 real files.
+  the zonal flux as a constraint row. A watch set (a 1° lattice, and points inside
+  every cell of the measured grid, which are dense where the bilinear model has its
+  pole cones) compares the sum with the bilinear model everywhere; where it strays,
+  or dips below zero, those directions join the next level's rows. Levels are added
+  until the measured directions are within ``tolerance`` × peak and the watch set
+  within ``model_tolerance`` (up to 9 levels, finest 0.35°); kernels whose support
+  sees no residual are pruned. Rows weigh relative errors (floor κ·peak, κ = 0.05);
+  a fit that misses a target is redone with κ = 0.25, which spreads the difference
+  between the bilinear model's flux and the zonal flux (up to 3.6 % on coarse real
+  grids) instead of taking it from the brightest directions. The published form
+  reaches 1 % of peak at the measured directions on 2 of 9 real files.
 
+The symmetry used is the one the data has (``Photometry.detected_symmetry``), not
+only the one the file declares: identical planes written as 0/360 are rotational.
 Symmetric files are fitted on their fundamental domain with mirrored kernel
 images, and evaluated at the query folded into that domain, so the solid is
 symmetric to float precision. Outside the measured range the solid is zero.
@@ -30,11 +39,13 @@ Evaluation touches only the kernels listed for the query's cell of a
 
 import math
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import sphere
+from .errors import PhotometryWarning
 
 # Mirror planes of each symmetry in the canonical frame: (axis, sign) folds
 # u[axis] to sign·|u[axis]|. Rotational symmetry folds onto the meridian φ = 0.
@@ -66,8 +77,9 @@ class Level:
 class Domain:
     """Coverage (the measured θ/φ range) and symmetry folding of one photometry."""
 
-    def __init__(self, model):
-        self.mirrors, self.rotational = SYMMETRIES.get(model.symmetry, ((), False))
+    def __init__(self, model, symmetry=None):
+        self.symmetry = model.symmetry if symmetry is None else symmetry
+        self.mirrors, self.rotational = SYMMETRIES.get(self.symmetry, ((), False))
         th, ph = np.radians(model.theta_deg), np.radians(model.phi_deg)
         self.theta0, self.theta1 = float(th[0]), float(th[-1])
         self.full_azimuth = bool(model.full_azimuth)
@@ -247,10 +259,20 @@ class Fitter:
         T, P = np.meshgrid(np.radians(model.theta_deg), np.radians(model.phi_deg))
         u = domain.fold(sphere.unit(T, P).reshape(-1, 3))
         values = model.candela.reshape(-1)
+        # Nodes that fold onto one direction (mirror images, a pole, equal planes of a detected
+        # symmetry) become one node with their mean value.
         key = np.round(u * 1e9).astype(np.int64)
-        _, first = np.unique(key, axis=0, return_index=True)
-        first = np.sort(first)
-        self.nodes, self.node_values = u[first], values[first]
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+        inverse = inverse.reshape(-1)
+        mean = np.bincount(inverse, values) / np.bincount(inverse)
+        order = np.argsort(first)
+        self.nodes, self.node_values = u[first[order]], mean[order]
+
+    def bilinear_flux(self, n_theta=360, n_phi=720):
+        """Flux of the bilinear model itself (midpoint rule in cos θ and φ over its range)."""
+        from .solid import _covered_quadrature
+        u, w = _covered_quadrature(self.model, n_theta, n_phi)
+        return float(self.model.evaluate(u).sum() * w)
 
     def sample(self, u):
         """Bilinear pre-interpolation of the measured grid at canonical unit vectors."""
@@ -261,13 +283,53 @@ class Fitter:
         return self.model.sample_canonical(np.degrees(theta), phi_deg)
 
     def watch_lattice(self, spacing):
-        """Lattice directions in the domain with the full-sphere solid angle each stands for."""
+        """Lattice directions in the domain with the full-sphere solid angle each stands for
+        (a rotational domain is one meridian: there it is ten times finer, as cheap)."""
         d = self.domain
+        if d.rotational:
+            spacing = spacing / 10.0
         u = self.lattice(spacing)
         if d.rotational:
             theta = np.arctan2(u[:, 0], u[:, 2])
             return u, 2.0 * np.pi * np.sin(theta) * spacing
         return u, np.full(len(u), 4.0 * np.pi / sphere.count_for_spacing(spacing) * d.order)
+
+    def cell_points(self, per_cell=4, min_step_deg=1.0):
+        """Directions inside the cells of the measured (θ, φ) grid, ``per_cell`` a side at
+        quarter positions, folded into the domain: the bilinear model is bilinear in (θ, φ),
+        so its shape between nodes (and its cone at a pole) shows there, at a density in
+        solid angle that grows towards the poles, where a lattice is thinnest. Cells already
+        finer than ``min_step_deg`` (the 1° lattice sees them) are skipped."""
+        m, d = self.model, self.domain
+        th, ph = m.theta_deg, m.phi_deg
+        f = (np.arange(per_cell) + 0.5) / per_cell
+        if d.rotational or len(ph) == 1:
+            lo, step = th[:-1], np.diff(th)
+            t = (lo[:, None] + step[:, None] * np.concatenate([f, [1 / 16, 1 / 64]])[None, :]).ravel()
+            t = t[np.repeat(step > min_step_deg / 4, per_cell + 2)]
+            return d.fold(sphere.unit(np.radians(t), np.zeros_like(t))) if len(t) else np.zeros((0, 3))
+        t0, t1 = th[:-1], th[1:]
+        p0, p1 = ph[:-1], ph[1:]
+        T0, P0 = np.meshgrid(t0, p0, indexing="ij")
+        T1, P1 = np.meshgrid(t1, p1, indexing="ij")
+        wide = ((T1 - T0) > min_step_deg) | ((P1 - P0) * np.sin(np.radians(0.5 * (T0 + T1))) > min_step_deg)
+        T0, T1, P0, P1 = T0[wide], T1[wide], P0[wide], P1[wide]
+        a, b = np.meshgrid(f, f, indexing="ij")
+        t = (T0[:, None] + (T1 - T0)[:, None] * a.ravel()[None, :]).ravel()
+        p = (P0[:, None] + (P1 - P0)[:, None] * b.ravel()[None, :]).ravel()
+        # A cell on a pole holds the model's cone there: two more rings close to the pole.
+        for pole, near in ((T0 <= 1e-9, T0 + (T1 - T0) * np.array([[1 / 16], [1 / 64]])),
+                           (T1 >= 180.0 - 1e-9, T1 - (T1 - T0) * np.array([[1 / 16], [1 / 64]]))):
+            if np.any(pole):
+                tt = np.repeat(near[:, pole][..., None], per_cell, axis=-1)
+                pp = P0[pole][None, :, None] + (P1 - P0)[pole][None, :, None] * f[None, None, :]
+                t = np.concatenate([t, tt.ravel()])
+                p = np.concatenate([p, np.broadcast_to(pp, tt.shape).ravel()])
+        u = sphere.unit(np.radians(t), np.radians(p))
+        u = d.fold(u)
+        key = np.round(u * 1e7).astype(np.int64)
+        _, first = np.unique(key, axis=0, return_index=True)
+        return u[np.sort(first)]
 
     def lattice(self, spacing, margin=0.0):
         """Quasi-uniform directions of the given spacing inside the domain and coverage."""
@@ -316,21 +378,71 @@ def _thin(points, spacing):
     return np.sort(first)
 
 
-def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=10.0,
-            prune=0.5, damp=1e-3, negative_flux=0.001, relative_floor=0.05, prune_weight=1e-3,
-            progress=None):
+PRE_DENSITY = 2.0 * math.sqrt(2.0)
+
+
+def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tolerance=0.015, **options):
+    """The least-squares hierarchy (see ``_fit_lsq_once``). Without a given ``relative_floor``
+    κ, rows weigh relative errors (κ = 0.05, which keeps dark zones dark); when that fit misses
+    a target (measured directions within ``tolerance``, the bilinear model within
+    ``model_tolerance``, flux after clamping within 0.4 %), as on coarse grids whose bilinear
+    model carries more flux than the zonal sum the fit must keep (refits are tried only where
+    the two differ by more than 0.25 %), it is refitted with the difference spread wider
+    (κ = 0.25, then 1) and the best fit is kept."""
+    if relative_floor is not None:
+        return _fit_lsq_once(fitter, levels, tolerance, relative_floor=relative_floor,
+                             model_tolerance=model_tolerance, **options)
+    best = None
+    gap = abs(fitter.bilinear_flux() / fitter.flux_target - 1.0) if fitter.flux_target > 0 else 0.0
+    # Wider weights help only where the bilinear model and the zonal sum disagree on the flux.
+    for kappa in (0.05, 0.25, 1.0) if gap > 0.0025 else (0.05,):
+        out = _fit_lsq_once(fitter, levels, tolerance, relative_floor=kappa, model_tolerance=model_tolerance,
+                            **options)
+        if out:
+            out[-1].stats["relative_floor"] = kappa
+        score = _miss(out, fitter, tolerance, model_tolerance)
+        if best is None or score < best[0]:
+            best = (score, out)
+        if score <= 1.0:
+            break
+    out = best[1]
+    dips = out[-1].stats.get("flux_excess", 0.0) if out else 0.0
+    if dips > 0.005:
+        warnings.warn(f"{fitter.model.path}: the reconstructed solid carries {100 * dips:.2f} % more flux than the "
+                      "zonal sum (negative dips of the kernel sum clamped at zero could not be compensated "
+                      "without moving the measured directions)", PhotometryWarning)
+    return out
+
+
+def _miss(levels, fitter, tolerance, model_tolerance, flux_tolerance=0.004):
+    """How far a fit is from its targets: the largest of error/target (≤ 1: all met)."""
+    if not levels or fitter.flux_target <= 0:
+        return 0.0
+    st = levels[-1].stats
+    return max(st["max_error"] / tolerance, st["model_error"] / model_tolerance,
+               st.get("flux_excess", 0.0) / flux_tolerance)
+
+
+def _fit_lsq_once(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=10.0,
+                  prune=0.5, damp=1e-3, negative_flux=0.001, relative_floor=0.05, prune_weight=1e-3,
+                  model_tolerance=0.015, progress=None):
     """Per-kernel least squares, level by level (see the module docstring).
 
-    Besides the measured directions, a 1° watch lattice tracks where the kernel
-    sum dips below zero: those directions join the fit of the next level (their
-    target is the bilinear value), and levels are added until the flux that
-    clamping at zero would add is below ``negative_flux`` of the total.
+    Besides the measured directions, a 1° watch lattice compares the kernel sum with the
+    bilinear pre-interpolation everywhere: directions where it strays by more than half of
+    ``model_tolerance`` × peak, or dips below zero, join the fit of the next level (their
+    target is the bilinear value), and levels are added until the measured directions are
+    within ``tolerance``, the lattice within ``model_tolerance`` and the flux that clamping
+    at zero would add is below ``negative_flux`` of the total.
     """
     d, peak = fitter.domain, fitter.peak
     max_levels = 9 if levels is None else int(levels)
     out = []
     nodes, r_nodes = fitter.nodes, fitter.node_values.astype(np.float64).copy()
     watch, watch_sr = fitter.watch_lattice(math.radians(1.0))
+    cells = fitter.cell_points()
+    watch = np.concatenate([watch, cells])
+    watch_sr = np.concatenate([watch_sr, np.zeros(len(cells))])    # the lattice alone estimates flux
     f_watch = fitter.sample(watch)
     r_watch = f_watch.copy()
     flux = 0.0
@@ -340,8 +452,10 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         alpha = math.radians(alpha0_deg) / 2 ** ell
         omp = sphere.one_minus_cos(alpha)
         centres = fitter.lattice(alpha / 2.0, margin=alpha / 4.0)
-        negative = np.nonzero(r_watch > f_watch + 0.1 * tolerance * peak)[0] if ell else \
+        below = r_watch > f_watch + 0.1 * tolerance * peak
+        negative = np.nonzero(below | (np.abs(r_watch) > prune * model_tolerance * peak))[0] if ell else \
             np.zeros(0, dtype=np.int64)
+        dipping = below[negative]
         extra, r_extra = watch[negative], r_watch[negative]
         known = np.concatenate([nodes, extra])
         r_known = np.concatenate([r_nodes, r_extra])
@@ -363,7 +477,7 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         centres = centres[active]
         n = len(centres)
         # Pre-interpolated directions fill the holes between measured ones, near the active kernels.
-        pre = fitter.lattice(alpha / 2.0 / math.sqrt(2.0))
+        pre = fitter.lattice(alpha / PRE_DENSITY)
         if ell > 0 and not d.rotational:
             pre = pre[_near(pre, centres, alpha)]
         f_pre = fitter.sample(pre)
@@ -384,13 +498,18 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         # Rows weigh relative errors where the intensity is low (κ·peak floor), so the
         # flux constraint moves light where there is light, not into dark zones.
         w_known = math.sqrt(node_weight) * peak / (np.abs(f_known) + relative_floor * peak)
+        # Where the sum dips below zero the weight stays that of dark-zone accuracy whatever κ:
+        # clamping would hand the flux taken there straight back.
+        dips = np.concatenate([np.zeros(len(nodes), dtype=bool), dipping])
+        w_known[dips] = math.sqrt(node_weight) * peak / (np.abs(f_known[dips]) + 0.05 * peak)
         w_pre = peak / (np.abs(f_pre) + relative_floor * peak)
         rows = np.concatenate([row_n[pn_fit], row_p[pp]])
         cols = np.concatenate([cn_fit, cp])
         vals = np.concatenate([kn_fit * w_known[pn_fit], kp * w_pre[pp]])
         rhs = np.concatenate([r_known[known_rows] * w_known[known_rows], r_pre[pre_rows] * w_pre[pre_rows]])
         coef = _flux_coefficients(d, centres, alpha, omp)
-        x = _constrained_lsq(rows, cols, vals, rhs, n, damp, coef=coef, target=fitter.flux_target - flux)
+        target = fitter.flux_target - flux
+        x = _constrained_lsq(rows, cols, vals, rhs, n, damp, coef=coef, target=target)
         # Kernels that carry almost nothing are dropped and the rest refitted (memory).
         small = np.abs(x) < prune_weight * peak
         if ell > 0 and np.any(small) and not np.all(small):
@@ -398,7 +517,7 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
             remap = np.cumsum(big) - 1
             sel = big[cols]
             x_big = _constrained_lsq(rows[sel], remap[cols[sel]], vals[sel], rhs, int(big.sum()), damp,
-                                     coef=coef[big], target=fitter.flux_target - flux)
+                                     coef=coef[big], target=target)
             centres, coef, n = centres[big], coef[big], int(big.sum())
             sel = big[cn]
             pn, cn, kn = pn[sel], remap[cn[sel]], kn[sel]
@@ -407,20 +526,23 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=1
         measured = pn < len(nodes)
         r_new = r_nodes - np.bincount(pn[measured], x[cn[measured]] * kn[measured], minlength=len(nodes))
         err = float(np.max(np.abs(r_new))) / peak
-        if out and err > tolerance >= out[-1].stats["max_error"]:
-            break            # a level that undoes the accuracy reached is not kept
+        r_watch_new = r_watch - evaluate_levels(d, [lv], watch)
+        model_err = float(np.max(np.abs(r_watch_new), initial=0.0)) / peak
+        if out and err > tolerance >= out[-1].stats["max_error"] and \
+                model_err >= out[-1].stats["model_error"]:
+            break            # a level that undoes the accuracy reached, and follows the model no better
         out.append(lv)
         flux += float(coef @ x)
         r_nodes = r_new
-        r_watch -= evaluate_levels(d, [lv], watch)
+        r_watch = r_watch_new
         clamp = float(np.maximum(r_watch - f_watch, 0.0) @ watch_sr)
         clamp /= max(fitter.flux_target, 1e-300)
         flux_err = flux / fitter.flux_target - 1.0 if fitter.flux_target > 0 else 0.0
         lv.stats = {"level": ell, "alpha_deg": math.degrees(alpha), "kernels": n,
-                    "max_error": err, "flux_error": flux_err, "clamp_flux": clamp}
+                    "max_error": err, "model_error": model_err, "flux_error": flux_err, "clamp_flux": clamp}
         if progress:
             progress(lv.stats)
-        if err <= tolerance and clamp <= negative_flux:
+        if err <= tolerance and clamp <= negative_flux and model_err <= model_tolerance:
             break
     _compensate_clamping(fitter, out, r_nodes, f_watch - r_watch, watch_sr, tolerance)
     return out
@@ -437,13 +559,16 @@ def _compensate_clamping(fitter, levels, r_nodes, values, watch_sr, tolerance):
     kappa = fitter.flux_target / (fitter.flux_target + dips)
     fitted = fitter.node_values - r_nodes
     err = float(np.max(np.abs(kappa * fitted - fitter.node_values))) / peak
+    excess = dips / fitter.flux_target
     if dips > 0 and err <= 1.2 * tolerance:
         for lv in levels:
             lv.weight = lv.weight * kappa
         levels[-1].stats["clamp_compensation"] = kappa
         levels[-1].stats["max_error"] = err
         dips *= kappa
+        excess = 0.0
     levels[-1].stats["clamp_flux_lm"] = dips
+    levels[-1].stats["flux_excess"] = excess       # of the clamped solid over the zonal flux
 
 
 def fit_published(fitter, levels=5, delta_omega="lsq", alpha0_deg=90.0, tolerance=0.0, progress=None):
@@ -503,8 +628,8 @@ def reconstruct(model, levels=None, tolerance=0.008, mode="kernel", method="lsq"
     from .solid import Solid
     if mode not in ("kernel", "baked"):
         raise ValueError(f"unknown reconstruction mode {mode!r} (expected 'kernel' or 'baked')")
-    domain = Domain(model)
     start = time.perf_counter()
+    domain = Domain(model, model.detected_symmetry())
     fitter = Fitter(model, domain)
     if method == "lsq":
         lv = fit_lsq(fitter, levels=levels, tolerance=tolerance, progress=progress, **options)

@@ -129,6 +129,10 @@ class Solid:
     def stats(self):
         return [dict(lv.stats) for lv in self.levels]
 
+    def info(self, n_random=100_000, seed=0):
+        """What the reconstruction achieved (``photometric info --solid``); see ``solid_info``."""
+        return solid_info(self, n_random, seed)
+
     # -- Dr.Jit --------------------------------------------------------------
     def _stacks(self):
         if not hasattr(self, "_stack_cache"):
@@ -228,6 +232,77 @@ class Solid:
         return BakedSolid(self, resolution)
 
 
+def evaluate_many(solid, dirs):
+    """The solid at (N, 3) luminaire-frame directions as float64 numpy, through Dr.Jit (its
+    float32 evaluation, in chunks) where available, else the float64 numpy path."""
+    try:
+        from drjit.auto.ad import Array3f
+    except ImportError:  # pragma: no cover
+        return solid.evaluate(dirs)
+    d = np.asarray(dirs, dtype=np.float32)
+    out = np.empty(len(d))
+    for start in range(0, len(d), 1 << 20):
+        c = d[start:start + (1 << 20)]
+        out[start:start + len(c)] = np.array(solid.evaluate(Array3f(c[:, 0], c[:, 1], c[:, 2])))
+    return out
+
+
+def _covered_quadrature(model, n_theta=720, n_phi=1440):
+    """Midpoint nodes in (cos θ, φ) of the canonical sphere, restricted to the measured range,
+    with their solid angles, in the luminaire frame."""
+    th = np.radians(model.theta_deg)
+    c0, c1 = math.cos(th[0]), math.cos(th[-1])
+    ph = np.radians(model.phi_deg)
+    p0, p1 = (0.0, 2 * math.pi) if model.full_azimuth else (float(ph[0]), float(ph[-1]))
+    if len(ph) == 1 and not model.full_azimuth:
+        p0, p1 = 0.0, 2 * math.pi
+    cz = c0 + (np.arange(n_theta) + 0.5) / n_theta * (c1 - c0)
+    phi = p0 + (np.arange(n_phi) + 0.5) / n_phi * (p1 - p0)
+    CZ, PH = np.meshgrid(cz, phi, indexing="ij")
+    s = np.sqrt(np.maximum(1.0 - CZ ** 2, 0.0))
+    u = np.stack([s * np.cos(PH), s * np.sin(PH), CZ], -1).reshape(-1, 3)
+    weight = abs(c0 - c1) * (p1 - p0) / (n_theta * n_phi)
+    return u @ model.frame.T, weight
+
+
+def solid_info(solid, n_random=100_000, seed=0):
+    """Measured quality of a reconstructed solid against its file, all relative to the file's
+    peak candela: the largest error at the measured directions; the deviation from the
+    bilinear (pre-interpolated) model at ``n_random`` uniformly random covered directions
+    (max, 99th percentile, median); the flux of the evaluated (clamped) solid integrated
+    numerically against the zonal flux; the overshoot (largest value over the file's peak);
+    kernels, bytes and fit time."""
+    model = solid.model
+    peak = max(model.max_candela, 1e-300)
+    th, ph = np.meshgrid(model.theta_deg, model.phi_deg)
+    nodes = model.canonical_to_local(th, ph).reshape(-1, 3)
+    measured = np.abs(evaluate_many(solid, nodes) - model.candela.reshape(-1)) / peak
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(int(n_random * 1.2) + 16, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d = d[solid.domain.covered(d @ model.frame)][:n_random]
+    value = evaluate_many(solid, d)
+    deviation = np.abs(value - model.evaluate(d)) / peak
+    quad, weight = _covered_quadrature(model)
+    at_quad = evaluate_many(solid, quad)
+    flux = float(at_quad.sum() * weight)
+    zonal = model.flux()
+    base = getattr(solid, "solid", solid)
+    return {
+        "method": solid.method, "mode": solid.mode,
+        "symmetry_fitted": base.domain.symmetry,
+        "max_error_measured": float(measured.max()) if measured.size else 0.0,
+        "model_deviation": {"max": float(deviation.max()) if deviation.size else 0.0,
+                            "p99": float(np.percentile(deviation, 99)) if deviation.size else 0.0,
+                            "median": float(np.median(deviation)) if deviation.size else 0.0,
+                            "directions": int(len(d))},
+        "flux_lm": flux, "flux_zonal_lm": zonal,
+        "flux_error": flux / zonal - 1.0 if zonal > 0 else 0.0,
+        "overshoot": float(max(value.max(initial=0.0), at_quad.max(initial=0.0)) / peak),
+        "kernels": base.kernels, "bytes": solid.nbytes, "fit_time_s": solid.fit_time,
+    }
+
+
 def octahedral_to_unit(px, py):
     """Unit vectors of octahedral-map points (px, py) ∈ [−1, 1]² (numpy)."""
     px, py = np.asarray(px, dtype=np.float64), np.asarray(py, dtype=np.float64)
@@ -324,6 +399,13 @@ class BakedSolid:
 
     def stats(self):
         return self.solid.stats()
+
+    def info(self, n_random=100_000, seed=0):
+        return solid_info(self, n_random, seed)
+
+    @property
+    def kernels(self):
+        return self.solid.kernels
 
     def evaluate(self, dirs):
         if _is_drjit(dirs):

@@ -4,8 +4,10 @@
 
 For each file and each method: fit time, evaluation time per million directions in Dr.Jit
 (LLVM, after warm-up), leave-one-out error (every other interior vertical angle held out,
-predicted from the rest, max and RMS in % of the peak), flux error of the evaluated function
-(numerical quadrature against the zonal flux of the full grid) and memory. Methods: nearest,
+predicted from the rest, max and RMS in % of the peak), deviation from the bilinear
+(pre-interpolated) model at 100 000 random directions (max and 99th percentile, % of the peak),
+overshoot (largest value / the file's peak), flux error of the evaluated function (numerical
+quadrature against the zonal flux of the full grid) and memory. Methods: nearest,
 bilinear, bicubic (Catmull-Rom) on the grid; single-level kernels at several supports; the
 hierarchy at 1-5 levels (least-squares and published weights); the baked table at several
 resolutions; least-squares real spherical harmonics at several orders.
@@ -237,6 +239,19 @@ def numeric_flux(method, n_theta=360):
     return float(method.evaluate(u @ method.model.frame.T) @ dw.reshape(-1))
 
 
+def model_deviation(method, model, n=100_000, seed=0):
+    """(max, 99th percentile) of |method − bilinear model| / peak at n random covered
+    directions, and the largest value over the peak there."""
+    from photometry.reconstruction import Domain
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(int(1.3 * n), 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    d = d[Domain(model).covered(d @ model.frame)][:n]
+    v = np.asarray(method.evaluate(d), dtype=np.float64)
+    dev = np.abs(v - model.evaluate(d)) / model.max_candela
+    return float(dev.max()), float(np.percentile(dev, 99)), float(v.max() / model.max_candela)
+
+
 def methods(model):
     """(family, name, builder) for every method of the benchmark."""
     out = [("grid", k, lambda m, k=k: GridInterp(m, k)) for k in ("nearest", "bilinear", "bicubic")]
@@ -267,13 +282,16 @@ def run_file(path, progress=print):
         loo = np.abs(fitted.evaluate(d_hold) - v_hold) / peak
         whole = build(full)
         flux_err = numeric_flux(whole) / full.flux() - 1.0
+        dev_max, dev_p99, over = model_deviation(whole, full)
         rows.append({"file": os.path.basename(path), "family": family, "method": name,
                      "fit_s": fit_time, "eval_us_per_query": drjit_eval_time(whole),
                      "loo_max_pct": 100 * float(loo.max()), "loo_rms_pct": 100 * float(np.sqrt(np.mean(loo ** 2))),
+                     "model_dev_max_pct": 100 * dev_max, "model_dev_p99_pct": 100 * dev_p99, "overshoot": over,
                      "flux_err_pct": 100 * flux_err, "memory_bytes": int(getattr(whole, "nbytes", 0))})
         progress(f"  {name:24s} fit {rows[-1]['fit_s']:7.3f} s  eval {rows[-1]['eval_us_per_query'] * 1e3:8.1f} ms/M  "
                  f"LOO max {rows[-1]['loo_max_pct']:6.2f}%  rms {rows[-1]['loo_rms_pct']:5.2f}%  "
-                 f"flux {rows[-1]['flux_err_pct']:+6.2f}%  {rows[-1]['memory_bytes'] / 1024:7.1f} KB")
+                 f"model max {rows[-1]['model_dev_max_pct']:6.2f}% p99 {rows[-1]['model_dev_p99_pct']:5.2f}%  "
+                 f"peak x{over:.3f}  flux {rows[-1]['flux_err_pct']:+6.2f}%  {rows[-1]['memory_bytes'] / 1024:7.1f} KB")
     return rows
 
 

@@ -1,5 +1,7 @@
+import functools
 import os
 import re
+import warnings
 
 import pytest
 
@@ -47,3 +49,18 @@ def sources_reference():
             value = float(pct.group(1)) / 100.0 * float(lamps.group(1))
             refs[name] = (value, 0.05 / float(pct.group(1)))
     return refs
+
+
+@functools.lru_cache(maxsize=None)
+def fitted_solid(path, **settings):
+    """A file's reconstructed solid with the given settings, fitted once per test session; the
+    warnings its fit gave (not the reader's) are kept in ``solid.fit_warnings``."""
+    import photometry
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", photometry.PhotometryWarning)
+        model = photometry.load(path)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        solid = model.reconstruct(**settings)
+    solid.fit_warnings = [str(w.message) for w in caught]
+    return solid

@@ -1,6 +1,5 @@
 """The reconstructed photometric solid: accuracy, flux, stability, symmetry, float32 precision."""
 
-import functools
 import math
 
 import numpy as np
@@ -11,12 +10,11 @@ from drjit.llvm.ad import Array3f
 from photometry import sphere
 from photometry.reconstruction import Domain, Level, _flux_coefficients
 from photometry.solid import Solid
-from conftest import needs_real, real_files, real_path
+from conftest import fitted_solid, needs_real, real_files, real_path
 
 
-@functools.lru_cache(maxsize=None)
 def solid_of(name):
-    return photometry.load(real_path(name)).reconstruct()
+    return fitted_solid(real_path(name))
 
 
 def dj(d):
