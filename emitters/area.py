@@ -51,7 +51,7 @@ import photometry
 
 
 def define(mi, dr):
-    from .common import load_emission, luminaire_frame, offset_origin, put_emission, rotate, shares_luminaire
+    from .common import color_norm, load_emission, luminaire_frame, offset_origin, put_emission, rotate, shares_luminaire
     from .point import spectral_tools
     from .subdivision import PlanarSource
 
@@ -115,7 +115,7 @@ def define(mi, dr):
                 return self.radiance.eval(si, active) * (self.scale * dr.maximum(cos_s, 0.0))
             candela = self.solid.evaluate(self._local(w))
             cap = dr.minimum(1.0, cos_s / self.grazing_cos)
-            value = self.intensity.eval(si, active) * (self.scale * candela * cap / self.source.area)
+            value = self.intensity.eval(si, active) * (self.scale * self.color_norm * candela * cap / self.source.area)
             return dr.select(cos_s > 0, value, 0.0)
 
         def _radiance(self, si, w, cos_s, active):
@@ -217,7 +217,7 @@ def define(mi, dr):
                 cos_s = local.z
                 cap = dr.minimum(1.0, cos_s / self.grazing_cos)
                 value = self.solid.evaluate(local) * cap * dr.select((pdf > 0) & (cos_s > 0), dr.rcp(pdf), 0.0)
-                weight = weight * (self.scale * value)
+                weight = weight * (self.scale * self.color_norm * value)
             d = dr.normalize(self._to_world(local))
             ray = mi.Ray3f(offset_origin(mi, dr, p, src._vec(src.n), d), d, time, wavelengths)
             return ray, dr.select(active, weight, 0.0)
@@ -235,7 +235,7 @@ def define(mi, dr):
             candela = self.solid.evaluate(self._local(w))
             radiance = candela * dr.minimum(1.0, cos_s / self.grazing_cos) / (
                 src.area * dr.maximum(cos_s, self.grazing_cos))
-            return wavelengths, weight * self.scale * dr.select((norm2 > 0) & (cos_s > 0), radiance, 0.0)
+            return wavelengths, weight * (self.scale * self.color_norm) * dr.select((norm2 > 0) & (cos_s > 0), radiance, 0.0)
 
         def bbox(self):
             src = self._geo()
@@ -248,6 +248,7 @@ def define(mi, dr):
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)
 
         def to_string(self):

@@ -49,12 +49,44 @@ def load_emission(emitter, props, settings=None):
     emitter.grazing_cos = float(props.get("grazing_cos", 0.01))
     if not 0 < emitter.grazing_cos <= 1:
         raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {emitter.grazing_cos}")
+    emitter.raw_intensity = bool(props.get("raw_intensity", False))
     if emitter.filename:
         emitter.intensity = props.get_emissive_texture("intensity", 1.0)
         emitter.luminaire = luminaire(emitter.filename, props, settings)
     else:
         emitter.radiance = props.get_emissive_texture("radiance", 1.0)
         emitter.luminaire = None
+    emitter.color_norm = color_norm(mi, dr, emitter)
+
+
+def texture_luminance(mi, dr, texture):
+    """Luminance of a constant emissive texture (RGB: Y of its colour; spectral: ∫ S ȳ dλ on a
+    5 nm grid), in the units Mitsuba's white emissive texture of value 1 has."""
+    if mi.is_spectral:
+        lam = np.arange(360.0, 830.1, 5.0)
+        si = dr.zeros(mi.SurfaceInteraction3f, len(lam))
+        si.wavelengths = type(si.wavelengths)(*[mi.Float(lam)] * dr.size_v(si.wavelengths))
+        value = np.array(texture.eval(si))
+        value = value[0] if value.ndim > 1 else value
+        return float(np.sum(value * np.array(mi.cie1931_y(mi.Float(lam)))))
+    value = texture.eval(dr.zeros(mi.SurfaceInteraction3f))
+    return float(np.array(mi.luminance(value) if mi.is_rgb else value[0]).ravel()[0])
+
+
+def color_norm(mi, dr, emitter):
+    """The factor that gives a file luminaire's ``intensity`` colour unit luminance, so a warm
+    tint keeps the file's candela (pbrt-v4 does the same for photometric lights); 1 with
+    ``raw_intensity`` (the colour multiplies the candela as given) or without a file."""
+    if emitter.luminaire is None or emitter.raw_intensity:
+        return 1.0
+    white = mi.Properties().get_emissive_texture("white", 1.0) if hasattr(mi.Properties(), "get_emissive_texture") \
+        else None
+    lum = texture_luminance(mi, dr, emitter.intensity)
+    ref = texture_luminance(mi, dr, white) if white is not None else 1.0
+    if not lum > 0:
+        raise photometry.PhotometryError(f"{type(emitter).__name__}: 'intensity' has zero luminance: it would "
+                                         "switch the luminaire off (use scale=0 for that, or raw_intensity=true)")
+    return ref / lum
 
 
 def shares_luminaire(cls):
@@ -87,6 +119,26 @@ def luminaire_frame(linear):
     x = x - np.dot(x, z) * z
     x /= np.linalg.norm(x)
     return np.stack([x, np.cross(z, x), z])
+
+
+def frame_of(mi, dr, to_world):
+    """The luminaire frame of a Dr.Jit transform, as Dr.Jit vectors (differentiable in it):
+    the position, and the rows X, Y, Z of the world → luminaire rotation (Z the transformed +Z
+    normal, X the transformed +X made orthogonal to it, Y = Z × X), as ``luminaire_frame``."""
+    z = dr.normalize(mi.Vector3f(to_world @ mi.Normal3f(0.0, 0.0, 1.0)))
+    x = mi.Vector3f(to_world @ mi.Vector3f(1.0, 0.0, 0.0))
+    x = dr.normalize(x - dr.dot(x, z) * z)
+    return mi.Point3f(to_world @ mi.Point3f(0.0)), (x, dr.cross(z, x), z)
+
+
+def to_frame(mi, dr, rows, w):
+    """World direction w in a frame given by Dr.Jit rows."""
+    return mi.Vector3f(dr.dot(rows[0], w), dr.dot(rows[1], w), dr.dot(rows[2], w))
+
+
+def from_frame(mi, dr, rows, v):
+    """Frame direction v back to the world."""
+    return mi.Vector3f(rows[0] * v.x + rows[1] * v.y + rows[2] * v.z)
 
 
 def rotate(mi, dr, rows, w):

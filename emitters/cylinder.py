@@ -42,7 +42,7 @@ import photometry
 
 
 def define(mi, dr):
-    from .common import load_emission, offset_origin, put_emission, reconstruction_settings, rotate, shares_luminaire
+    from .common import color_norm, load_emission, offset_origin, put_emission, reconstruction_settings, rotate, shares_luminaire
     from .point import spectral_tools
     from .subdivision import PlanarSource, normalised_fit
 
@@ -63,6 +63,10 @@ def define(mi, dr):
             self.e1 = e1 / self.R
             self.e2 = np.cross(self.a, self.e1)
             self.planar = planar
+            # How s ∈ [0, 1] crosses the visible band: "beta", uniform in the angle the band
+            # subtends at the receiver (sampling: the solid-angle density stays bounded at the
+            # silhouettes), or "phi", uniform in arc (photometric_direct's chord leaves).
+            self.param = "beta"
             self.threshold = settings["threshold_sr"]
             self.max_depth = settings["max_depth"]
             self.point_ratio = settings["point_ratio"]
@@ -78,15 +82,57 @@ def define(mi, dr):
             phi_r = dr.atan2(dr.dot(q, vec(self.e2)), dr.dot(q, vec(self.e1)))
             q_hat = q / dr.maximum(rho, 1e-30)
             b_hat = dr.cross(vec(self.a), q_hat)
-            half = dr.safe_acos(dr.minimum(self.R / dr.maximum(rho, 1e-30), 1.0))
+            ratio = dr.minimum(self.R / dr.maximum(rho, 1e-30), 1.0)
+            half = dr.safe_acos(ratio)
             return {"r": mi.Vector3f(r), "nr": mi.Vector3f(nr), "rel": vec(self.c0) - mi.Vector3f(r),
                     "phi0": phi_r - half, "half": half, "q_hat": q_hat, "b_hat": b_hat,
+                    "rho": rho, "beta_max": dr.safe_asin(ratio),
                     "outside": rho > self.R * (1 + 1e-6)}
+
+        def _beta_point(self, ctx, s):
+            """Cross-section of the band at s (uniform in β, the angle at the receiver from the
+            direction to the axis): the surface point relative to the axis, the distance τ to
+            it in the cross-section, and sqrt(R² − ρ² sin² β) = R × its cosine there."""
+            sb, cb = dr.sincos((2.0 * s - 1.0) * ctx["beta_max"])
+            rho = ctx["rho"]
+            root = dr.safe_sqrt(dr.fma(-rho * rho, sb * sb, self.R * self.R))
+            tau = (rho - self.R) * (rho + self.R) / dr.maximum(rho * cb + root, 1e-30)   # near hit, no cancellation
+            x = ctx["q_hat"] * (rho - tau * cb) + ctx["b_hat"] * (tau * sb)
+            return x, tau, root
+
+        def jacobian(self, ctx, s):
+            """|∂p/∂s| |∂p/∂t|: surface area per unit (s, t) at s."""
+            if self.planar:
+                return mi.Float(2 * self.R * self.length)
+            if self.param == "phi":
+                return 2 * ctx["half"] * self.R * self.length
+            _, tau, root = self._beta_point(ctx, s)
+            return 2 * ctx["beta_max"] * tau * self.R / dr.maximum(root, 1e-30) * self.length
+
+        def parameter(self, ctx, local):
+            """(s, t) of a surface point given relative to c0 (the inverse of ``point``)."""
+            t = dr.dot(local, vec(self.a)) / self.length
+            x = local - vec(self.a) * dr.dot(local, vec(self.a))
+            if self.param == "phi":
+                # The angle from the band's centre, wrapped to [−π, π): a point a rounding error
+                # outside an edge stays at that edge.
+                phi = dr.atan2(dr.dot(x, vec(self.e2)), dr.dot(x, vec(self.e1)))
+                off = phi - (ctx["phi0"] + ctx["half"])
+                off = off - TWO_PI * dr.floor(off / TWO_PI + 0.5)
+                s = (off + ctx["half"]) / dr.maximum(2 * ctx["half"], 1e-30)
+            else:
+                v = x - ctx["q_hat"] * ctx["rho"]
+                beta = dr.atan2(dr.dot(v, ctx["b_hat"]), -dr.dot(v, ctx["q_hat"]))
+                s = 0.5 * (beta / dr.maximum(ctx["beta_max"], 1e-30) + 1.0)
+            return dr.clip(s, 0.0, 1.0), t
 
         def point(self, ctx, s, t):
             """Surface point (relative to the receiver) and its normal."""
             if self.planar:
                 return (ctx["rel"] + vec(self.A) * t + ctx["b_hat"] * ((2 * s - 1) * self.R)), ctx["q_hat"]
+            if self.param == "beta":
+                x, _, _ = self._beta_point(ctx, s)
+                return ctx["rel"] + vec(self.A) * t + x, x / self.R
             phi = ctx["phi0"] + 2 * ctx["half"] * s
             sn, cs = dr.sincos(phi)
             normal = vec(self.e1) * cs + vec(self.e2) * sn
@@ -171,7 +217,9 @@ def define(mi, dr):
             return state[1:]
 
         def corner_fit(self, ctx, s0, s1, t0, t1, depth):
-            """Bilinear fit of cos α cos θ / d² at the leaf's corners (uniform for a root leaf)."""
+            """Bilinear fit, at the leaf's corners, of the integrand per unit (s, t): cos α cos θ /
+            d² times the area per unit (s, t); with β this is cos α τ² / d³, bounded at the
+            silhouettes (uniform for a root leaf)."""
             def fit(s0, s1, t0, t1):
                 values = []
                 for s, t in ((s0, t0), (s1, t0), (s0, t1), (s1, t1)):
@@ -179,7 +227,11 @@ def define(mi, dr):
                     inv = dr.rsqrt(dr.squared_norm(p))
                     has_normal = dr.squared_norm(ctx["nr"]) > 0
                     cos_r = dr.select(has_normal, dr.maximum(dr.dot(ctx["nr"], p) * inv, 0.0), 1.0)
-                    values.append(cos_r * dr.maximum(-dr.dot(n, p) * inv, 0.0) * inv * inv)
+                    if self.param == "beta" and not self.planar:
+                        _, tau, _ = self._beta_point(ctx, s)
+                        values.append(cos_r * tau * tau * inv * inv * inv)
+                    else:
+                        values.append(cos_r * dr.maximum(-dr.dot(n, p) * inv, 0.0) * inv * inv)
                 return tuple(normalised_fit(values))
 
             def uniform(s0, s1, t0, t1):
@@ -249,7 +301,7 @@ def define(mi, dr):
             if self.luminaire is None:
                 return self.radiance.eval(si, active) * self.scale
             candela = self.solid.evaluate(rotate(mi, dr, self.frame_rows, w))
-            return self.intensity.eval(si, active) * (self.scale * candela / self._projected_area(w))
+            return self.intensity.eval(si, active) * (self.scale * self.color_norm * candela / self._projected_area(w))
 
         def _si(self, wavelengths):
             si = dr.zeros(mi.SurfaceInteraction3f)
@@ -266,7 +318,7 @@ def define(mi, dr):
             fit = PlanarSource._bilinear_density(f00, f10, f01, f11, su, sv)
             s, tt = dr.fma(s1 - s0, su, s0), dr.fma(t1 - t0, sv, t0)
             rel, normal = t.point(ctx, s, tt)
-            density = prob * fit / t.leaf_area(ctx, s0, s1, t0, t1)
+            density = prob * fit / ((s1 - s0) * (t1 - t0) * t.jacobian(ctx, s))
             return rel, normal, density
 
         def _side_pdf(self, ctx, rel):
@@ -278,20 +330,20 @@ def define(mi, dr):
                 lam = dr.dot(ctx["rel"], ctx["q_hat"]) / dr.dot(d, ctx["q_hat"])
                 rel = d * lam
             local = rel - ctx["rel"]
-            tt = dr.dot(local, vec(t.a)) / t.length
             if t.planar:
+                tt = dr.dot(local, vec(t.a)) / t.length
                 s = 0.5 * (dr.dot(local, ctx["b_hat"]) / t.R + 1.0)
             else:
-                phi = dr.atan2(dr.dot(local, vec(t.e2)), dr.dot(local, vec(t.e1)))
-                off = phi - ctx["phi0"]
-                off = off - TWO_PI * dr.floor(off / TWO_PI)
-                s = off / dr.maximum(2 * ctx["half"], 1e-30)
+                s, tt = t.parameter(ctx, local)
             s0, s1, t0, t1, prob, depth, _, _ = t.descend(ctx, target=(s, tt))
             f00, f10, f01, f11 = t.corner_fit(ctx, s0, s1, t0, t1, depth)
             su = dr.clip((s - s0) / (s1 - s0), 0.0, 1.0)
             sv = dr.clip((tt - t0) / (t1 - t0), 0.0, 1.0)
             fit = PlanarSource._bilinear_density(f00, f10, f01, f11, su, sv)
-            return rel, prob * fit / t.leaf_area(ctx, s0, s1, t0, t1)
+            # The planar rectangle (2R wide through the axis) is narrower than the tube's silhouette:
+            # directions past its sides, which hit the tube, are never sampled.
+            inside = ((s >= -1e-6) & (s <= 1.0 + 1e-6) & (tt >= -1e-6) & (tt <= 1.0 + 1e-6)) if t.planar else mi.Bool(True)
+            return rel, dr.select(inside, prob * fit / ((s1 - s0) * (t1 - t0) * t.jacobian(ctx, s)), 0.0)
 
         def _part_weights(self, ctx, it):
             """Estimated contributions of the side and of each cap (for choosing one)."""
@@ -446,7 +498,7 @@ def define(mi, dr):
                 cos_s = dr.dot(d, n)
                 candela = self.solid.evaluate(local)
                 value = candela / self._projected_area(d) * dr.maximum(cos_s, 0.0) * area
-                weight = weight * (self.scale * dr.select(pdf > 0, value / pdf, 0.0))
+                weight = weight * (self.scale * self.color_norm * dr.select(pdf > 0, value / pdf, 0.0))
             return mi.Ray3f(offset_origin(mi, dr, p, n, d), d, time, wavelengths), dr.select(active, weight, 0.0)
 
         def sample_wavelengths(self, si, sample, active=True):
@@ -459,7 +511,7 @@ def define(mi, dr):
             norm2 = dr.squared_norm(si.wi)
             w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))
             candela = self.solid.evaluate(rotate(mi, dr, self.frame_rows, w))
-            return wavelengths, weight * self.scale * dr.select(norm2 > 0, candela / self._projected_area(w), 0.0)
+            return wavelengths, weight * (self.scale * self.color_norm) * dr.select(norm2 > 0, candela / self._projected_area(w), 0.0)
 
         def bbox(self):
             return self.get_shape().bbox()
@@ -468,6 +520,7 @@ def define(mi, dr):
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)
 
         def to_string(self):

@@ -122,7 +122,8 @@ def define(mi, dr):
             self.tube.threshold = settings["threshold_sr"]
             self.tube.max_depth = settings["max_depth"]
             self.tube.point_ratio = settings["point_ratio"]
-            self.tube.planar = False       # the deterministic walk always uses the true tube
+            self.tube.planar = False       # the deterministic walk always uses the true tube,
+            self.tube.param = "phi"        # in leaves at most MAX_SPAN of arc wide
             self.leaf_mode, self.radiance = leaf_mode, radiance
             self.ctx = self.tube.context(si.p, si.n)
             self.n = mi.Vector3f(si.n)

@@ -6,8 +6,11 @@ filename : string, optional
     IES LM-63 or EULUMDAT file (resolved like every Mitsuba file parameter).
     Without it the emitter is an isotropic point of ``intensity`` candela.
 intensity : float | rgb | spectrum, default 1
-    Colour / spectral multiplier of the file's candela (candela itself when
-    there is no file).
+    With a file, the luminaire's colour: normalised to unit luminance, so a warm
+    tint keeps the file's candela (``raw_intensity=true``: the multiplier as given).
+    Without a file, the isotropic intensity in candela.
+raw_intensity : bool, default false
+    Use ``intensity`` as a raw multiplier of the file's candela.
 scale : float, default 1
     Overall multiplier (differentiable).
 tilt_deg : float, default 0
@@ -19,16 +22,16 @@ to_world : transform
     Placement. Local frame: the luminaire's nadir (γ = 0) is +Z, so
     ``<lookat origin="luminaire" target="floor point"/>`` aims it; C = 0° is +X
     and C grows counterclockwise seen from above (LM-63), so C = 90° is −Y. The
-    frame is orthonormalised (``common.luminaire_frame``): a scale in to_world does
-    not distort the distribution, as for ``photometric_area``.
+    frame is orthonormalised (``common.frame_of``): a scale in to_world does
+    not distort the distribution, as for ``photometric_area``. Editable and
+    differentiable through ``mi.traverse`` (``to_world``): moving or aiming the
+    luminaire needs no reload and no recompilation.
 
 Units: intensity in candela; a diffuse surface of albedo ρ then has radiance
 ρE/π in cd/m² with E in lux.
 """
 
 import math
-
-import numpy as np
 
 
 def spectral_tools(mi, dr):
@@ -47,10 +50,17 @@ def spectral_tools(mi, dr):
     return shifted
 
 
+def _settings_only(props):
+    """The reconstruction settings of the properties, kept to load a new ``filename`` later
+    (a plain dict: a Properties object holds references the emitter must not keep)."""
+    return {k: props[k] for k in ("tilt_deg", "levels", "tolerance", "mode", "method", "resolution") if k in props}
+
+
 def define(mi, dr):
-    from .common import luminaire, luminaire_frame, rotate, shares_luminaire
+    from .common import color_norm, frame_of, from_frame, luminaire, shares_luminaire, to_frame
 
     _shifted = spectral_tools(mi, dr)
+    TRANSFORM = getattr(mi, "AffineTransform4f", None) or mi.Transform4f
 
     @shares_luminaire
     class PhotometricPoint(mi.Emitter):
@@ -60,20 +70,24 @@ def define(mi, dr):
             self.intensity = props.get_emissive_texture("intensity", 1.0)
             self.scale = mi.Float(props.get("scale", 1.0))
             self.filename = props.get("filename", "")
-            self.luminaire = luminaire(self.filename, props) if self.filename else None
+            self.props = _settings_only(props)
+            self.luminaire = luminaire(self.filename, self.props) if self.filename else None
+            self.raw_intensity = bool(props.get("raw_intensity", False))
+            self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)
-            self._cache_frame()
+            self.to_world = TRANSFORM(self.world_transform())
+            self._update_frame()
 
-        def _cache_frame(self):
-            """World → luminaire frame for directions, computed once (not per sample)."""
-            m = np.array(self.world_transform().matrix, dtype=np.float64).reshape(4, 4)
-            self.position = mi.Point3f(*[float(x) for x in m[:3, 3]])
-            self.to_local = luminaire_frame(m[:3, :3])
-            dr.make_opaque(self.position)
+        def _update_frame(self):
+            """Position and world → luminaire rows from ``to_world``, once per change (not per
+            sample), opaque so a new pose is new data for the same kernels."""
+            dr.make_opaque(self.to_world)
+            self.position, self.rows = frame_of(mi, dr, self.to_world)
+            dr.make_opaque(self.position, *self.rows)
 
         def _local(self, w):
             """Luminaire-frame direction of a world direction (unit when w is)."""
-            return rotate(mi, dr, self.to_local, w)
+            return to_frame(mi, dr, self.rows, w)
 
         # -- helpers -----------------------------------------------------------
         def _position(self):
@@ -86,7 +100,7 @@ def define(mi, dr):
             return self.solid.evaluate(local_dir)
 
         def _spectrum(self, si, active):
-            return self.intensity.eval(si, active) * self.scale
+            return self.intensity.eval(si, active) * (self.scale * self.color_norm)
 
         # -- sampling ------------------------------------------------------------
         def sample_direction(self, it, sample, active=True):
@@ -122,7 +136,7 @@ def define(mi, dr):
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             si = dr.zeros(mi.SurfaceInteraction3f)
             wavelengths, weight = self.intensity.sample_spectrum(si, _shifted(wavelength_sample), active)
-            weight = weight * self.scale
+            weight = weight * (self.scale * self.color_norm)
             if self.luminaire is None:
                 local = mi.warp.square_to_uniform_sphere(direction_sample)
                 inv_pdf = mi.Float(4.0 * math.pi)
@@ -131,7 +145,7 @@ def define(mi, dr):
                 local, pdf = self.sampler.sample(direction_sample)
                 candela = self._candela(local)
                 inv_pdf = dr.select(pdf > 0, dr.rcp(pdf), 0.0)
-            d = dr.normalize(rotate(mi, dr, self.to_local.T, local))
+            d = dr.normalize(from_frame(mi, dr, self.rows, local))
             ray = mi.Ray3f(self._position(), d, time, wavelengths)
             return ray, dr.select(active, weight * candela * inv_pdf, 0.0)
 
@@ -159,19 +173,25 @@ def define(mi, dr):
                 norm2 = dr.squared_norm(si.wi)
                 candela = self._candela(self._local(si.wi))
                 weight = weight * dr.select(norm2 > 0, candela, 1.0)
-            return wavelengths, weight * self.scale
+            return wavelengths, weight * (self.scale * self.color_norm)
 
         def bbox(self):
-            m = np.array(self.world_transform().matrix, dtype=np.float64).reshape(4, 4)
-            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(*[float(x) for x in m[:3, 3]]))
+            p = [float(dr.detach(c)[0]) for c in (self.position.x, self.position.y, self.position.z)]
+            return mi.ScalarBoundingBox3f(mi.ScalarPoint3f(*p))
 
         # -- parameters ----------------------------------------------------------
         def traverse(self, callback):
+            super().traverse(callback)
             callback.put("scale", self.scale, mi.ParamFlags.Differentiable)
             callback.put("intensity", self.intensity, mi.ParamFlags.Differentiable)
+            callback.put("to_world", self.to_world, mi.ParamFlags.Differentiable)
 
         def parameters_changed(self, keys):
+            self.color_norm = color_norm(mi, dr, self)
+            if not keys or "to_world" in keys:
+                self._update_frame()
             dr.make_opaque(self.scale)
+            super().parameters_changed(keys)
 
         def to_string(self):
             source = self.filename or "isotropic"

@@ -1,0 +1,79 @@
+"""The plugins as Mitsuba's own: edited through mi.traverse (a moved and re-aimed luminaire
+renders as the same scene loaded fresh, with no new kernel compiled for a new pose or scale),
+and a coloured intensity that keeps the file's candela."""
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+import pytest
+
+import emitters
+from conftest import SCENES
+
+WALL = f"{SCENES}/luminaires/wallwasher.ies"
+
+
+@pytest.fixture(autouse=True)
+def rgb():
+    mi.set_variant("llvm_ad_rgb")
+    emitters.register()
+
+
+def T():
+    return mi.ScalarTransform4f()
+
+
+def point_scene(to_world, scale=1.0, **lamp):
+    return mi.load_dict({
+        "type": "scene", "integrator": {"type": "path", "max_depth": 2},
+        "sensor": {"type": "perspective", "to_world": T().look_at(origin=[0, -3, 3], target=[0, 0, 0], up=[0, 0, 1]),
+                   "film": {"type": "hdrfilm", "width": 24, "height": 24},
+                   "sampler": {"type": "independent", "sample_count": 4}},
+        "floor": {"type": "rectangle", "to_world": T().scale(3), "bsdf": {"type": "diffuse"}},
+        "lamp": dict({"type": "photometric_point", "filename": WALL, "scale": scale, "to_world": to_world}, **lamp)})
+
+
+def compiled_kernels(history):
+    return sum(1 for k in history if k.get("type") == dr.KernelType.JIT and not k.get("cache_hit", False))
+
+
+def test_traverse_exposes_what_mitsuba_plugins_do():
+    keys = set(mi.traverse(point_scene(T())).keys())
+    assert {"lamp.sampling_weight", "lamp.scale", "lamp.to_world", "lamp.intensity.value"} <= keys
+
+
+def test_moving_and_aiming_a_point_luminaire_equals_a_fresh_load_without_recompiling():
+    scene = point_scene(T().translate([0, 0, 2]).rotate([1, 0, 0], 180))
+    params = mi.traverse(scene)
+    mi.render(scene, seed=1)
+    target = T().translate([0.4, 0.2, 2.2]).rotate([1, 0, 0], 160).rotate([0, 0, 1], 30)
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()
+        params["lamp.to_world"] = type(params["lamp.to_world"])(target)
+        params["lamp.scale"] = 1.7
+        params.update()
+        edited = np.array(mi.render(scene, seed=1))
+        history = dr.kernel_history()
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert compiled_kernels(history) == 0
+    fresh = np.array(mi.render(point_scene(target, 1.7), seed=1))
+    assert np.abs(edited - fresh).max() <= 1e-5 * fresh.max()
+    assert edited.mean() > 0
+
+
+@pytest.mark.parametrize("variant", ["llvm_ad_rgb", "llvm_ad_spectral"])
+def test_a_warm_intensity_keeps_the_candela(variant):
+    """(1, 0.8, 0.6) renders the luminance white does (0.5 %); raw_intensity multiplies."""
+    mi.set_variant(variant)
+    emitters.register()
+    from emitters.falsecolor import luminance
+    pose = T().translate([0, 0, 2]).rotate([1, 0, 0], 180)
+    warm = {"type": "rgb", "value": [1.0, 0.8, 0.6]}
+    white = luminance(np.array(mi.render(point_scene(pose), seed=2, spp=64))).mean()
+    tinted = luminance(np.array(mi.render(point_scene(pose, intensity=warm), seed=2, spp=64))).mean()
+    raw = luminance(np.array(mi.render(point_scene(pose, intensity=warm, raw_intensity=True), seed=2, spp=64))).mean()
+    assert tinted == pytest.approx(white, rel=0.005)
+    y = 0.2126 * 1.0 + 0.7152 * 0.8 + 0.0722 * 0.6
+    assert raw == pytest.approx(white * y, rel=0.02)
