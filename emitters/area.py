@@ -15,8 +15,8 @@ scale : float, default 1
 threshold_sr : float, default 0.02
     Solid angle below which an element (that is also small against its distance) is a
     point source.
-max_depth : int, default 20
-    Deepest bintree level.
+subdivision_depth : int, default 20
+    Deepest bintree level (``max_depth``, its old name, is deprecated).
 split : string, default "midpoint"
     Where an element is cut: ``"midpoint"`` of its longer side, or ``"solid_angle"``
     (the published equal-solid-angle cut; measured 2-5x noisier at equal spp and
@@ -50,8 +50,12 @@ import numpy as np
 import photometry
 
 
+PLUGIN = "photometric_area"
+
+
 def define(mi, dr):
-    from .common import color_norm, load_emission, luminaire_frame, offset_origin, put_emission, rotate, shares_luminaire
+    from .common import (color_norm, load_emission, luminaire_frame, offset_origin, plugin_error, put_emission, rotate,
+                         shares_luminaire, subdivision_settings)
     from .point import spectral_tools
     from .subdivision import PlanarSource
 
@@ -62,12 +66,8 @@ def define(mi, dr):
         def __init__(self, props):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.Surface
-            self.settings = {"threshold_sr": float(props.get("threshold_sr", 0.02)),
-                             "max_depth": int(props.get("max_depth", 20)),
-                             "point_ratio": float(props.get("point_ratio", 5.0)),
-                             "split": str(props.get("split", "midpoint"))}
-            PlanarSource.check_settings(**self.settings)      # fail at load, not at render
-            load_emission(self, props)
+            self.settings = subdivision_settings(props, PLUGIN, splits=("midpoint", "solid_angle"))
+            load_emission(self, props, PLUGIN)
             if self.luminaire is not None:
                 self._warn_upward()
             self.source = None
@@ -86,8 +86,8 @@ def define(mi, dr):
                 shape = self.get_shape()
                 kind = shape.class_name()
                 if kind not in ("Rectangle", "Disk"):
-                    raise photometry.PhotometryError(
-                        f"photometric_area must be nested in a rectangle or disk shape, not {kind}")
+                    raise plugin_error(PLUGIN, "shape", f"must be a rectangle or disk (the shape it is nested in), "
+                                                        f"not a {kind.lower()}")
                 # Entry by entry: converting the whole matrix scatters, which symbolic
                 # regions (where this first runs) forbid.
                 mat = mi.traverse(shape)["to_world"].matrix
@@ -254,6 +254,6 @@ def define(mi, dr):
         def to_string(self):
             source = self.filename or "Lambertian"
             return (f"PhotometricArea[filename=\"{source}\", threshold_sr={self.settings['threshold_sr']}, "
-                    f"max_depth={self.settings['max_depth']}, point_ratio={self.settings['point_ratio']}]")
+                    f"subdivision_depth={self.settings['max_depth']}, point_ratio={self.settings['point_ratio']}]")
 
     return PhotometricArea

@@ -5,6 +5,7 @@ import collections
 import math
 import os
 import threading
+import warnings
 
 import numpy as np
 
@@ -13,21 +14,79 @@ import photometry
 RECONSTRUCTION_DEFAULTS = {"levels": None, "tolerance": 0.008, "mode": "baked", "method": "lsq"}
 
 
-def reconstruction_settings(props):
-    """Reconstruction settings from Mitsuba properties (levels, tolerance, mode, method, resolution)."""
+def plugin_error(plugin, parameter, problem):
+    """The error of a bad plugin parameter, naming both, as Mitsuba's own plugins do."""
+    return photometry.PhotometryError(f"{plugin}: parameter '{parameter}' {problem}")
+
+
+def choice(props, plugin, name, allowed, default):
+    value = str(props.get(name, default))
+    if value not in allowed:
+        raise plugin_error(plugin, name, f"must be one of {', '.join(repr(a) for a in allowed)}, got {value!r}")
+    return value
+
+
+def number(props, plugin, name, default, kind=float, low=None, high=None, low_open=False):
+    """A numeric parameter within [low, high] (low excluded with ``low_open``)."""
+    try:
+        value = kind(props.get(name, default))
+    except (TypeError, ValueError):
+        raise plugin_error(plugin, name, f"must be a number, got {props.get(name)!r}") from None
+    bad = (low is not None and (value <= low if low_open else value < low)) or (high is not None and value > high)
+    if bad or value != value:
+        lo = "" if low is None else f"{'>' if low_open else '≥'} {low:g}"
+        hi = "" if high is None else f"≤ {high:g}"
+        raise plugin_error(plugin, name, f"must be {' and '.join(x for x in (lo, hi) if x)}, got {value:g}")
+    return value
+
+
+def renamed(props, plugin, old, new):
+    """A parameter's deprecated name, still read for one release, with a warning."""
+    if old in props:
+        warnings.warn(f"{plugin}: parameter '{old}' is deprecated, use '{new}'", DeprecationWarning, stacklevel=3)
+        return props[old]
+    return None
+
+
+def reconstruction_settings(props, plugin="photometric luminaire", mode_key="mode"):
+    """Reconstruction settings from Mitsuba properties (levels, tolerance, mode, method,
+    resolution), checked against what each allows."""
     out = dict(RECONSTRUCTION_DEFAULTS)
     if "levels" in props:
-        out["levels"] = int(props.get("levels"))
+        out["levels"] = number(props, plugin, "levels", 1, int, 1, 12)
     if "tolerance" in props:
-        out["tolerance"] = float(props.get("tolerance"))
-    if "mode" in props:
-        out["mode"] = str(props.get("mode"))
+        out["tolerance"] = number(props, plugin, "tolerance", 0.008, float, 0.0, 0.5, low_open=True)
+    if mode_key in props:
+        out["mode"] = choice(props, plugin, mode_key, ("baked", "kernel"), "baked")
     if "method" in props:
-        out["method"] = str(props.get("method"))
+        out["method"] = choice(props, plugin, "method", ("lsq", "published"), "lsq")
     if "resolution" in props:
-        n = int(props.get("resolution"))
+        n = number(props, plugin, "resolution", 181, int, 2, 4001)
         out["resolution"] = (n, 2 * n - 1)
     return out
+
+
+def subdivision_settings(props, plugin, threshold_sr=0.02, depth=20, splits=None):
+    """The solid-angle bintree's settings of an emitter or of photometric_direct (its depth is
+    ``subdivision_depth``; ``max_depth`` is its deprecated name on the emitters)."""
+    old = renamed(props, plugin, "max_depth", "subdivision_depth") if plugin != "photometric_direct" else None
+    settings = {"threshold_sr": number(props, plugin, "threshold_sr", threshold_sr, float, 0.0, 4 * math.pi,
+                                       low_open=True),
+                "max_depth": number({"subdivision_depth": old} if old is not None else props, plugin,
+                                    "subdivision_depth", depth, int, 0, 40),
+                "point_ratio": number(props, plugin, "point_ratio", 5.0, float, 0.0, low_open=True)}
+    if splits:
+        settings["split"] = choice(props, plugin, "split", splits, splits[0])
+    return settings
+
+
+def constant_texture(emitter, plugin, props, name):
+    """An emissive colour or spectrum; a spatially varying texture is refused at load (a
+    luminaire's emission is the file's, uniform over its surface)."""
+    texture = props.get_emissive_texture(name, 1.0)
+    if texture.is_spatially_varying():
+        raise plugin_error(plugin, name, "must be a constant colour or spectrum, not a spatially varying texture")
+    return texture
 
 
 def luminaire(filename, props, settings=None):
@@ -37,24 +96,26 @@ def luminaire(filename, props, settings=None):
                           **(settings or reconstruction_settings(props)))
 
 
-def load_emission(emitter, props, settings=None):
+def load_emission(emitter, props, plugin, settings=None):
     """The emission of a surface luminaire from its properties: with ``filename`` the
-    reconstructed solid, its direction sampler and the ``intensity`` multiplier, else the
-    Lambertian ``radiance``; also the differentiable ``scale`` and the grazing cap."""
+    reconstructed solid, its direction sampler and the ``intensity`` colour, else the
+    Lambertian ``radiance``; also the differentiable ``scale`` and the grazing cap. An area
+    luminaire takes its placement from its shape: a ``to_world`` of its own is refused."""
     import drjit as dr
     import mitsuba as mi
-    emitter.scale = mi.Float(props.get("scale", 1.0))
+    if "to_world" in props:
+        raise plugin_error(plugin, "to_world", "is not allowed: the luminaire takes its placement from its shape "
+                                               "(set to_world on the shape)")
+    emitter.scale = mi.Float(number(props, plugin, "scale", 1.0))
     dr.make_opaque(emitter.scale)
     emitter.filename = props.get("filename", "")
-    emitter.grazing_cos = float(props.get("grazing_cos", 0.01))
-    if not 0 < emitter.grazing_cos <= 1:
-        raise photometry.PhotometryError(f"grazing_cos must be in (0, 1], got {emitter.grazing_cos}")
+    emitter.grazing_cos = number(props, plugin, "grazing_cos", 0.01, float, 0.0, 1.0, low_open=True)
     emitter.raw_intensity = bool(props.get("raw_intensity", False))
     if emitter.filename:
-        emitter.intensity = props.get_emissive_texture("intensity", 1.0)
-        emitter.luminaire = luminaire(emitter.filename, props, settings)
+        emitter.intensity = constant_texture(emitter, plugin, props, "intensity")
+        emitter.luminaire = luminaire(emitter.filename, props, settings or reconstruction_settings(props, plugin))
     else:
-        emitter.radiance = props.get_emissive_texture("radiance", 1.0)
+        emitter.radiance = constant_texture(emitter, plugin, props, "radiance")
         emitter.luminaire = None
     emitter.color_norm = color_norm(mi, dr, emitter)
 

@@ -9,18 +9,20 @@ filename : string, optional
     IES LM-63 or EULUMDAT file. Without it the tube is Lambertian with ``radiance``.
 radiance : float | rgb | spectrum, default 1
     Lambertian radiance in cd/m² (used when there is no file).
-intensity, scale, tilt_deg, levels, tolerance, mode_solid, method, resolution
-    As for ``photometric_point`` (the reconstruction's ``mode`` is called ``mode_solid`` here).
+intensity, raw_intensity, scale, tilt_deg, levels, tolerance, mode, method, resolution
+    As for ``photometric_point`` (``mode_solid``, the old name of ``mode`` here, is deprecated).
 caps : bool, default false
     The ends emit as disks of the same radiance. Mitsuba's cylinder is an open tube: the
     caps are not geometry, so they light the scene but are not seen, and their light
     samples are marked delta (no MIS: no BSDF ray can find them).
-mode : string, default "exact"
+sampling : string, default "exact"
     ``"exact"``: the part of the true cylinder visible from the receiver is sampled through
-    a solid-angle bintree over (φ, axial position), with an exact pdf (unbiased with MIS).
+    a solid-angle bintree over (β, axial position), β the angle the band subtends at the
+    receiver, with an exact pdf (unbiased with MIS; passes Mitsuba's χ² test). This was
+    ``mode``, a name now deprecated for it (``mode`` is the reconstruction's, as elsewhere).
     ``"planar"``: the published approximation, a 2R × ℓ rectangle through the axis facing the
     receiver (the light samples end on the tube surface so shadow rays are not blocked by it).
-threshold_sr, max_depth, point_ratio, grazing_cos
+threshold_sr, subdivision_depth, point_ratio, grazing_cos
     As for ``photometric_area``; sizes are those of the tube (far field beyond
     ``point_ratio`` × max(2R, ℓ)).
 
@@ -35,14 +37,19 @@ A is floored at 2Rℓ·grazing_cos along the axis, so nothing diverges.
 """
 
 import math
+import warnings
 
 import numpy as np
 
 import photometry
 
 
+PLUGIN = "photometric_cylinder"
+
+
 def define(mi, dr):
-    from .common import color_norm, load_emission, offset_origin, put_emission, reconstruction_settings, rotate, shares_luminaire
+    from .common import (choice, color_norm, load_emission, offset_origin, plugin_error, put_emission,
+                         reconstruction_settings, renamed, rotate, shares_luminaire, subdivision_settings)
     from .point import spectral_tools
     from .subdivision import PlanarSource, normalised_fit
 
@@ -247,16 +254,21 @@ def define(mi, dr):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.Surface
             self.caps = bool(props.get("caps", False))
-            self.mode = str(props.get("mode", "exact"))
-            if self.mode not in ("exact", "planar"):
-                raise photometry.PhotometryError(f"mode must be 'exact' or 'planar', got {self.mode!r}")
-            self.settings = {"threshold_sr": float(props.get("threshold_sr", 0.02)),
-                             "max_depth": int(props.get("max_depth", 20)),
-                             "point_ratio": float(props.get("point_ratio", 5.0))}
-            PlanarSource.check_settings(**self.settings)
-            solid_settings = reconstruction_settings(props)
-            solid_settings["mode"] = str(props.get("mode_solid", "baked"))
-            load_emission(self, props, solid_settings)
+            solid_props = props
+            old = props.get("mode", None) if "mode" in props else None
+            if old in ("exact", "planar"):
+                warnings.warn(f"{PLUGIN}: 'mode' for the sampling is deprecated, use sampling=\"{old}\" "
+                              "('mode' is the reconstruction's, as on the other emitters)", DeprecationWarning,
+                              stacklevel=2)
+                solid_props = {k: props[k] for k in props.keys() if k != "mode"}
+            self.mode = old if old in ("exact", "planar") else choice(props, PLUGIN, "sampling", ("exact", "planar"),
+                                                                        "exact")
+            self.settings = subdivision_settings(props, PLUGIN)
+            solid_settings = reconstruction_settings(solid_props, PLUGIN)
+            mode_solid = renamed(props, PLUGIN, "mode_solid", "mode")
+            if mode_solid is not None:
+                solid_settings["mode"] = choice({"mode": mode_solid}, PLUGIN, "mode_solid", ("baked", "kernel"), "baked")
+            load_emission(self, props, PLUGIN, solid_settings)
             self.tube = None
 
         # -- geometry, read from the shape on first use ------------------------------
@@ -264,8 +276,8 @@ def define(mi, dr):
             if self.tube is None:
                 shape = self.get_shape()
                 if shape.class_name() != "Cylinder":
-                    raise photometry.PhotometryError(
-                        f"photometric_cylinder must be nested in a cylinder shape, not {shape.class_name()}")
+                    raise plugin_error(PLUGIN, "shape", f"must be a cylinder (the shape it is nested in), "
+                                                        f"not a {shape.class_name().lower()}")
                 mat = mi.traverse(shape)["to_world"].matrix
                 m = np.array([[float(mat[i][j][0]) for j in range(4)] for i in range(4)])
                 lin = m[:3, :3]
@@ -273,8 +285,8 @@ def define(mi, dr):
                 r1, r2 = np.linalg.norm(e1), np.linalg.norm(e2)
                 if not (r1 > 0 and abs(r1 - r2) <= 1e-5 * r1 and abs(np.dot(e1, e2)) <= 1e-5 * r1 * r2
                         and abs(np.dot(e1, A)) <= 1e-5 * r1 * np.linalg.norm(A) and np.linalg.norm(A) > 0):
-                    raise photometry.PhotometryError(
-                        "photometric_cylinder needs a circular, unsheared cylinder (equal x/y scale, no shear)")
+                    raise plugin_error(PLUGIN, "shape", "must be a circular, unsheared cylinder (equal x/y scale, "
+                                                        "no shear)")
                 self.tube = Tube(m[:3, 3], A, e1, e2, self.settings, self.mode == "planar")
                 t = self.tube
                 self.frame_rows = np.stack([t.a, np.cross(t.e1, t.a), t.e1])     # world → luminaire

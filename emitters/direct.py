@@ -15,7 +15,7 @@ Parameters
 ----------
 threshold_sr : float, default 0.005
     Leaf solid angle (with the size rule: smaller than distance / ``point_ratio``).
-max_depth : int, default 18
+subdivision_depth : int, default 18
     Deepest bintree level of the geometric subdivision.
 point_ratio : float, default 5
     Size rule; a source farther than this many sizes is one leaf (no subdivision).
@@ -28,8 +28,9 @@ leaf : string, default "polygon"
 indirect : bool, default false
     Add indirect light: a BSDF-sampled ray continued by a nested ``path`` integrator that
     hides the emission it first hits (so direct light is never counted twice).
-max_path_depth : int, default 4
-    ``max_depth`` of the nested path integrator.
+max_depth : int, default 4
+    Path length with ``indirect`` (as for every Mitsuba integrator; ``max_path_depth``, its old
+    name, is deprecated). Before this release ``max_depth`` was the subdivision depth.
 hide_emitters : bool, default false
     Leave out emitters seen directly by the camera (as Mitsuba's integrators do).
 
@@ -45,17 +46,21 @@ import numpy as np
 import photometry
 
 
+PLUGIN = "photometric_direct"
+
+
 def define(mi, dr):
+    from .common import choice, number, renamed, subdivision_settings
     from .subdivision import PlanarSource, disk_coverage, projected_solid_angle
 
     def check(settings):
         PlanarSource.check_settings(settings["threshold_sr"], settings["max_depth"], settings["point_ratio"])
         if not 0 <= settings["occlusion_depth"] <= 6:
-            raise photometry.PhotometryError(f"occlusion_depth must be in 0..6, got {settings['occlusion_depth']}")
+            raise photometry.PhotometryError(f"{PLUGIN}: parameter 'occlusion_depth' must be in 0..6, "
+                                             f"got {settings['occlusion_depth']}")
         if settings["max_depth"] + 2 * settings["occlusion_depth"] > 31:
-            raise photometry.PhotometryError("max_depth + 2 occlusion_depth must not exceed 31 (one bit a level)")
-        if settings["leaf"] not in ("polygon", "point"):
-            raise photometry.PhotometryError(f"leaf must be 'polygon' or 'point', got {settings['leaf']!r}")
+            raise photometry.PhotometryError(f"{PLUGIN}: parameters 'subdivision_depth' + 2 'occlusion_depth' must "
+                                             "not exceed 31 (one bit a level)")
 
     def is_ours(emitter, name):
         return type(emitter).__name__ == name
@@ -169,17 +174,17 @@ def define(mi, dr):
     class PhotometricDirect(mi.SamplingIntegrator):
         def __init__(self, props):
             super().__init__(props)
-            self.settings = {"threshold_sr": float(props.get("threshold_sr", 0.005)),
-                             "max_depth": int(props.get("max_depth", 18)),
-                             "point_ratio": float(props.get("point_ratio", 5.0)),
-                             "occlusion_depth": int(props.get("occlusion_depth", 5)),
-                             "leaf": str(props.get("leaf", "polygon"))}
+            self.settings = subdivision_settings(props, PLUGIN, threshold_sr=0.005, depth=18)
+            self.settings["occlusion_depth"] = number(props, PLUGIN, "occlusion_depth", 5, int, 0, 6)
+            self.settings["leaf"] = choice(props, PLUGIN, "leaf", ("polygon", "point"), "polygon")
             check(self.settings)
             self.indirect = bool(props.get("indirect", False))
             self.hide_emitters = bool(props.get("hide_emitters", False))
             self.nested = None
             if self.indirect:
-                self.nested = mi.load_dict({"type": "path", "max_depth": int(props.get("max_path_depth", 4)),
+                old = renamed(props, PLUGIN, "max_path_depth", "max_depth")
+                depth = number({"max_depth": old} if old is not None else props, PLUGIN, "max_depth", 4, int, -1)
+                self.nested = mi.load_dict({"type": "path", "max_depth": depth,
                                             "hide_emitters": True})
 
         # -- per emitter ---------------------------------------------------------
@@ -387,7 +392,7 @@ def define(mi, dr):
 
         def to_string(self):
             s = self.settings
-            return (f"PhotometricDirect[threshold_sr={s['threshold_sr']}, max_depth={s['max_depth']}, "
+            return (f"PhotometricDirect[threshold_sr={s['threshold_sr']}, subdivision_depth={s['max_depth']}, "
                     f"occlusion_depth={s['occlusion_depth']}, leaf={s['leaf']}, indirect={self.indirect}]")
 
     return PhotometricDirect

@@ -50,6 +50,9 @@ def spectral_tools(mi, dr):
     return shifted
 
 
+PLUGIN = "photometric_point"
+
+
 def _settings_only(props):
     """The reconstruction settings of the properties, kept to load a new ``filename`` later
     (a plain dict: a Properties object holds references the emitter must not keep)."""
@@ -57,7 +60,8 @@ def _settings_only(props):
 
 
 def define(mi, dr):
-    from .common import color_norm, frame_of, from_frame, luminaire, shares_luminaire, to_frame
+    from .common import (color_norm, constant_texture, frame_of, from_frame, luminaire, number, reconstruction_settings,
+                         shares_luminaire, to_frame)
 
     _shifted = spectral_tools(mi, dr)
     TRANSFORM = getattr(mi, "AffineTransform4f", None) or mi.Transform4f
@@ -67,11 +71,12 @@ def define(mi, dr):
         def __init__(self, props):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.DeltaPosition
-            self.intensity = props.get_emissive_texture("intensity", 1.0)
-            self.scale = mi.Float(props.get("scale", 1.0))
+            self.intensity = constant_texture(self, PLUGIN, props, "intensity")
+            self.scale = mi.Float(number(props, PLUGIN, "scale", 1.0))
             self.filename = props.get("filename", "")
             self.props = _settings_only(props)
-            self.luminaire = luminaire(self.filename, self.props) if self.filename else None
+            self.luminaire = luminaire(self.filename, self.props, reconstruction_settings(props, PLUGIN)) \
+                if self.filename else None
             self.raw_intensity = bool(props.get("raw_intensity", False))
             self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)

@@ -44,7 +44,7 @@ def render_time(mi, dr, mode, runs=5):
                    "film": {"type": "hdrfilm", "width": 256, "height": 256}, "sampler": {"type": "independent"}},
         "floor": {"type": "rectangle", "to_world": T.scale(3), "bsdf": {"type": "diffuse"}},
         "tube": {"type": "cylinder", "to_world": T.translate([-0.5, 0, 1.0]) @ T.rotate([0, 1, 0], 90) @ T.scale([0.02, 0.02, 1.0]),
-                 "emitter": {"type": "photometric_cylinder", "radiance": 1000.0, "mode": mode}}})
+                 "emitter": {"type": "photometric_cylinder", "radiance": 1000.0, "sampling": mode}}})
     mi.render(scene, spp=4)
     times = []
     for i in range(runs):
@@ -69,7 +69,7 @@ def main():
     for mode in ("exact", "planar"):
         keep[mode] = mi.load_dict({"type": "scene", "tube": {"type": "cylinder", "p0": [0, 0, 0], "p1": [0, 0, ELL],
                                                              "radius": R, "emitter": {"type": "photometric_cylinder",
-                                                                                      "radiance": 1.0, "mode": mode}}})
+                                                                                      "radiance": 1.0, "sampling": mode}}})
     center = np.array([0.0, 0.0, 0.5 * ELL])
     rows = []
     total = len(RATIOS) * len(ANGLES)

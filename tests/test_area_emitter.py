@@ -338,10 +338,11 @@ def test_solid_angle_split_halves_the_solid_angle():
     assert np.allclose(np.array(lo) + np.array(hi), np.array(omega), rtol=1e-5)
 
 
-@pytest.mark.parametrize("key,value,message", [("threshold_sr", 0.0, "threshold_sr must be positive"),
-                                               ("max_depth", 99, "max_depth must be in 0..40"),
-                                               ("split", "golden", "split must be one of"),
-                                               ("grazing_cos", 0.0, r"grazing_cos must be in \(0, 1\]")])
+@pytest.mark.parametrize("key,value,message", [
+    ("threshold_sr", 0.0, "photometric_area: parameter 'threshold_sr' must be > 0"),
+    ("subdivision_depth", 99, "photometric_area: parameter 'subdivision_depth' must be ≥ 0 and ≤ 40"),
+    ("split", "golden", "photometric_area: parameter 'split' must be one of 'midpoint', 'solid_angle'"),
+    ("grazing_cos", 0.0, "photometric_area: parameter 'grazing_cos' must be > 0 and ≤ 1")])
 def test_bad_parameters_are_clear_errors(key, value, message):
     with pytest.raises(Exception, match=message):
         em = source_scene("rectangle", RECT, {"type": "photometric_area", "radiance": 1.0, key: value}).emitters()[0]
@@ -349,5 +350,5 @@ def test_bad_parameters_are_clear_errors(key, value, message):
 
 
 def test_nested_in_another_shape_is_a_clear_error():
-    with pytest.raises(Exception, match="must be nested in a rectangle or disk shape, not Sphere"):
+    with pytest.raises(Exception, match="photometric_area: parameter 'shape' must be a rectangle or disk"):
         source_scene("sphere", mi.ScalarTransform4f(), {"type": "photometric_area", "radiance": 1.0}).emitters()[0]._geo()

@@ -100,7 +100,7 @@ TUBE_RECEIVERS = {
 
 
 def tube(mode):
-    return {"type": "cylinder", "emitter": {"type": "photometric_cylinder", "filename": WALL, "mode": mode},
+    return {"type": "cylinder", "emitter": {"type": "photometric_cylinder", "filename": WALL, "sampling": mode},
             "to_world": T().translate([-0.6, 0.0, 0.0]).rotate([0, 1, 0], 90).scale([0.05, 0.05, 1.2])}
 
 

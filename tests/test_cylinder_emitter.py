@@ -106,7 +106,7 @@ def test_stable_on_the_axis_on_the_surface_and_inside(r, n):
 
 def test_planar_mode_error_shrinks_with_distance():
     exact_em = tube({"type": "photometric_cylinder", "radiance": 1.0})
-    planar_em = tube({"type": "photometric_cylinder", "radiance": 1.0, "mode": "planar"})
+    planar_em = tube({"type": "photometric_cylinder", "radiance": 1.0, "sampling": "planar"})
     errors = []
     for H in (1.2, 2.0, 5.0, 20.0, 100.0):
         r = (H * R, 0.0, 0.5)
@@ -164,8 +164,8 @@ def test_photometric_tube_path_matches_direct():
 
 
 def test_bad_shapes_and_settings():
-    with pytest.raises(Exception, match="mode must be 'exact' or 'planar'"):
-        tube({"type": "photometric_cylinder", "mode": "round"})
+    with pytest.raises(Exception, match="photometric_cylinder: parameter 'sampling' must be one of 'exact', 'planar'"):
+        tube({"type": "photometric_cylinder", "sampling": "round"})
     em = tube({"type": "photometric_cylinder"}, to_world=mi.ScalarTransform4f().scale([0.1, 0.2, 1.0]))
     with pytest.raises(Exception, match="circular, unsheared cylinder"):
         em._geo()

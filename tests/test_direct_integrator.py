@@ -197,15 +197,15 @@ def test_agrees_with_monte_carlo_on_every_scene(name):
     mc = render_file(name, {"type": "direct", "hide_emitters": True}, spp=128)
     assert abs(ours.mean() / mc.mean() - 1) < 0.02
     with_indirect = render_file(name, {"type": "photometric_direct", "hide_emitters": True, "indirect": True,
-                                       "max_path_depth": 2}, spp=128)
+                                       "max_depth": 2}, spp=128)
     path = render_file(name, {"type": "path", "max_depth": 3, "hide_emitters": True}, spp=128)
     assert abs(with_indirect.mean() / path.mean() - 1) < 0.03
 
 
 def test_bad_settings_are_clear_errors():
-    for key, value, message in (("occlusion_depth", 9, "occlusion_depth must be in 0..6"),
-                                ("leaf", "cube", "leaf must be 'polygon' or 'point'"),
-                                ("threshold_sr", -1.0, "threshold_sr must be positive")):
+    for key, value, message in (("occlusion_depth", 9, "photometric_direct: parameter 'occlusion_depth' must be ≥ 0 and ≤ 6"),
+                                ("leaf", "cube", "photometric_direct: parameter 'leaf' must be one of 'polygon', 'point'"),
+                                ("threshold_sr", -1.0, "photometric_direct: parameter 'threshold_sr' must be > 0")):
         with pytest.raises(Exception, match=message):
             mi.load_dict({"type": "photometric_direct", key: value})
 

@@ -77,3 +77,50 @@ def test_a_warm_intensity_keeps_the_candela(variant):
     assert tinted == pytest.approx(white, rel=0.005)
     y = 0.2126 * 1.0 + 0.7152 * 0.8 + 0.0722 * 0.6
     assert raw == pytest.approx(white * y, rel=0.02)
+
+
+def rect(emitter):
+    return {"type": "rectangle", "to_world": T().translate([0, 0, 1]).rotate([1, 0, 0], 180), "emitter": emitter}
+
+
+CONSTRUCTION_ERRORS = {
+    "textured intensity": (lambda: rect({"type": "photometric_area", "filename": WALL,
+                                         "intensity": {"type": "checkerboard"}}),
+                           "photometric_area: parameter 'intensity' must be a constant"),
+    "nested to_world": (lambda: rect({"type": "photometric_area", "radiance": 1.0,
+                                      "to_world": T().translate([1, 0, 0])}),
+                        "photometric_area: parameter 'to_world' is not allowed"),
+    "bad split": (lambda: rect({"type": "photometric_area", "radiance": 1.0, "split": "golden"}),
+                  "photometric_area: parameter 'split' must be one of"),
+    "bad reconstruction mode": (lambda: {"type": "photometric_point", "filename": WALL, "mode": "fast"},
+                                "photometric_point: parameter 'mode' must be one of 'baked', 'kernel'"),
+    "bad tube sampling": (lambda: {"type": "cylinder", "emitter": {"type": "photometric_cylinder", "sampling": "round"}},
+                          "photometric_cylinder: parameter 'sampling' must be one of 'exact', 'planar'"),
+    "textured point intensity": (lambda: {"type": "photometric_point", "intensity": {"type": "checkerboard"}},
+                                 "photometric_point: parameter 'intensity' must be a constant"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CONSTRUCTION_ERRORS))
+def test_construction_errors_name_the_plugin_and_the_parameter(case):
+    element, message = CONSTRUCTION_ERRORS[case]
+    element = element()
+    with pytest.raises(Exception, match=message):
+        mi.load_dict({"type": "scene", "thing": element})
+
+
+def test_wrong_shape_names_the_plugin_and_the_shape():
+    """A Python emitter is told its shape only after it is built: the check is at first use."""
+    scene = mi.load_dict({"type": "scene", "s": {"type": "sphere", "emitter": {"type": "photometric_area",
+                                                                               "radiance": 1.0}}})
+    with pytest.raises(Exception, match="photometric_area: parameter 'shape' must be a rectangle or disk"):
+        scene.emitters()[0].bbox()
+
+
+def test_old_names_work_one_release_with_a_deprecation_warning():
+    with pytest.warns(DeprecationWarning, match="'mode' for the sampling is deprecated"):
+        mi.load_dict({"type": "cylinder", "emitter": {"type": "photometric_cylinder", "mode": "planar"}})
+    with pytest.warns(DeprecationWarning, match="'max_depth' is deprecated, use 'subdivision_depth'"):
+        mi.load_dict(rect({"type": "photometric_area", "radiance": 1.0, "max_depth": 12}))
+    with pytest.warns(DeprecationWarning, match="'max_path_depth' is deprecated, use 'max_depth'"):
+        mi.load_dict({"type": "photometric_direct", "indirect": True, "max_path_depth": 3})
