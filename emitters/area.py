@@ -39,7 +39,7 @@ Sampling: ``sample_direction`` descends the solid-angle bintree of
 ``emitters.subdivision`` (probability ∝ Ω·cos α per child), then draws a point in the
 leaf; ``pdf_direction`` walks the same tree, so the pdf is exact and every integrator
 (path, direct, volpath, prb, ptracer) stays unbiased with MIS. The emitter reads the
-shape's ``to_world`` when first used; geometry changes after that are not seen.
+shape's ``to_world`` when first used, and again after the shape is edited (``mi.traverse``).
 """
 
 import math
@@ -245,11 +245,15 @@ def define(mi, dr):
 
         # -- parameters ----------------------------------------------------------------
         def traverse(self, callback):
+            super().traverse(callback)
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            if not keys or "parent" in keys:
+                self.source = None               # the shape moved: read its geometry again at next use
             self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)
+            super().parameters_changed(keys)
 
         def to_string(self):
             source = self.filename or "Lambertian"

@@ -529,11 +529,15 @@ def define(mi, dr):
             return self.get_shape().bbox()
 
         def traverse(self, callback):
+            super().traverse(callback)
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            if not keys or "parent" in keys:
+                self.tube = None               # the shape moved: read its geometry again at next use
             self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)
+            super().parameters_changed(keys)
 
         def to_string(self):
             return (f"PhotometricCylinder[filename=\"{self.filename or 'Lambertian'}\", mode={self.mode}, "

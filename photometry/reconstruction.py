@@ -416,8 +416,8 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tol
 
 def _miss(levels, fitter, tolerance, model_tolerance, flux_tolerance=0.004):
     """How far a fit is from its targets: the largest of error/target (≤ 1: all met)."""
-    if not levels or fitter.flux_target <= 0:
-        return 0.0
+    if not levels or fitter.flux_target <= 0 or tolerance <= 0:
+        return 0.0           # no target (tolerance 0: a fixed number of levels)
     st = levels[-1].stats
     return max(st["max_error"] / tolerance, st["model_error"] / model_tolerance,
                st.get("flux_excess", 0.0) / flux_tolerance)

@@ -124,3 +124,38 @@ def test_old_names_work_one_release_with_a_deprecation_warning():
         mi.load_dict(rect({"type": "photometric_area", "radiance": 1.0, "max_depth": 12}))
     with pytest.warns(DeprecationWarning, match="'max_path_depth' is deprecated, use 'max_depth'"):
         mi.load_dict({"type": "photometric_direct", "indirect": True, "max_path_depth": 3})
+
+
+def surface_scene(kind, shape_to_world):
+    shape = {"rectangle": "rectangle", "tube": "cylinder"}[kind]
+    emitter = {"rectangle": {"type": "photometric_area", "filename": WALL},
+               "tube": {"type": "photometric_cylinder", "filename": WALL}}[kind]
+    return mi.load_dict({
+        "type": "scene", "integrator": {"type": "direct"},
+        "sensor": {"type": "perspective", "to_world": T().look_at(origin=[0, -3, 3], target=[0, 0, 0], up=[0, 0, 1]),
+                   "film": {"type": "hdrfilm", "width": 24, "height": 24},
+                   "sampler": {"type": "independent", "sample_count": 4}},
+        "floor": {"type": "rectangle", "to_world": T().scale(3), "bsdf": {"type": "diffuse"}},
+        "lamp": {"type": shape, "to_world": shape_to_world, "emitter": emitter}})
+
+
+@pytest.mark.parametrize("kind,before,after", [
+    ("rectangle", lambda: T().translate([0, 0, 1.5]).rotate([1, 0, 0], 180).scale(0.3),
+     lambda: T().translate([0.5, -0.2, 1.2]).rotate([1, 0, 0], 170).scale(0.3)),
+    ("tube", lambda: T().translate([-0.5, 0, 1.5]).rotate([0, 1, 0], 90).scale([0.03, 0.03, 1.0]),
+     lambda: T().translate([-0.3, 0.4, 1.3]).rotate([0, 1, 0], 90).scale([0.03, 0.03, 1.0]))])
+def test_moving_the_shape_of_a_surface_luminaire_equals_a_fresh_load(kind, before, after):
+    scene = surface_scene(kind, before())
+    params = mi.traverse(scene)
+    mi.render(scene, seed=1)
+    params["lamp.to_world"] = type(params["lamp.to_world"])(after())
+    params["lamp.emitter.scale"] = 2.0
+    params.update()
+    edited = np.array(mi.render(scene, seed=1))
+    fresh_scene = surface_scene(kind, after())
+    fresh_params = mi.traverse(fresh_scene)
+    fresh_params["lamp.emitter.scale"] = 2.0
+    fresh_params.update()
+    fresh = np.array(mi.render(fresh_scene, seed=1))
+    assert edited.mean() > 0
+    assert np.abs(edited - fresh).max() <= 1e-5 * fresh.max()
