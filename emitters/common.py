@@ -242,8 +242,15 @@ class Luminaire:
 
     def _build(self, settings):
         try:
-            FIT_COUNT[self.key] += 1
-            solid = self.model.reconstruct(**settings)
+            with open(self.key[0], "rb") as f:
+                entry = photometry.cache.key(f.read(), self.key[2], settings)
+            solid = photometry.cache.load(self.model, entry)      # numpy only: safe on loader threads
+            if solid is None:
+                FIT_COUNT[self.key] += 1
+                solid = self.model.reconstruct(**settings)
+                photometry.cache.store(solid, entry)
+            else:
+                CACHE_HITS[self.key] += 1
             table = getattr(solid, "table", None)
             if table is None:
                 table = solid.baked((181, 361)).table
@@ -274,6 +281,7 @@ class Luminaire:
 _LUMINAIRES = {}
 _LOCK = threading.Lock()          # held for dictionary updates only, never around Dr.Jit work
 FIT_COUNT = collections.Counter()  # fits per (path, mtime, tilt, settings, variant): 1 however many emitters
+CACHE_HITS = collections.Counter()  # solids read from the persistent cache (photometry.cache) instead
 
 
 def load_luminaire(filename, tilt_deg=0.0, **settings):

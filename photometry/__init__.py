@@ -10,6 +10,7 @@ from . import llvm as _llvm
 
 _llvm.configure()
 
+from . import cache  # noqa: E402
 from .errors import PhotometryError, PhotometryWarning  # noqa: E402
 from .ies import read_ies  # noqa: E402
 from .ldt import read_ldt  # noqa: E402

@@ -352,13 +352,20 @@ class BakedSolid:
 
     mode = "baked"
 
-    def __init__(self, solid, resolution):
+    def __init__(self, solid, resolution, tables=None):
         self.solid = solid
         self.model, self.domain, self.frame = solid.model, solid.domain, solid.frame
         self.method, self.levels = solid.method, solid.levels
         self.n_theta, self.n_phi = int(resolution[0]), int(resolution[1])
         if self.n_theta < 2 or self.n_phi < 2:
             raise ValueError(f"baked resolution must be at least (2, 2), got {resolution}")
+        self.fit_time = solid.fit_time
+        self._device = {}
+        if tables is not None:            # from the reconstruction cache: no bake
+            self.table, self.octahedral = tables
+            dom = self.domain
+            self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
+            return
         th = np.linspace(0.0, np.pi, self.n_theta)
         ph = np.linspace(-np.pi, np.pi, self.n_phi)
         T, P = np.meshgrid(th, ph, indexing="ij")
@@ -383,8 +390,6 @@ class BakedSolid:
             ph = np.arctan2(d[:, 1], d[:, 0])
             self.octahedral = _bake_values(solid, sphere.unit(thc, ph)).reshape(m, m)
             self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
-        self.fit_time = solid.fit_time
-        self._device = {}
 
     def flux(self):
         return self.solid.flux()

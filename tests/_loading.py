@@ -101,7 +101,9 @@ def main(argv=None):
     ap.add_argument("--kinds", default="point")
     ap.add_argument("--first", choices=("dict", "xml"), default="dict")
     ap.add_argument("--variant", default="llvm_ad_rgb")
+    ap.add_argument("--cache", help="reconstruction cache directory (default: a new, empty one: cold)")
     args = ap.parse_args(argv)
+    os.environ["PHOTOMETRY_CACHE_DIR"] = args.cache or tempfile.mkdtemp(prefix="photometry-cache-")
     sys.path.insert(0, os.path.join(HERE, ".."))
     import warnings
 
@@ -126,10 +128,11 @@ def main(argv=None):
         images.append(img)
         del scene
     out["diff_formats"] = relative_difference(images[0], images[1])
-    fits = {}
-    for key, count in common.FIT_COUNT.items():
-        fits[os.path.basename(key[0])] = fits.get(os.path.basename(key[0]), 0) + count
-    out["fits"] = fits
+    for name, counter in (("fits", common.FIT_COUNT), ("cache_hits", common.CACHE_HITS)):
+        counts = {}
+        for key, count in counter.items():
+            counts[os.path.basename(key[0])] = counts.get(os.path.basename(key[0]), 0) + count
+        out[name] = counts
     print(json.dumps(out))
 
 

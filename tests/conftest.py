@@ -1,9 +1,14 @@
 import functools
 import os
 import re
+import tempfile
 import warnings
 
 import pytest
+
+# Emitters keep reconstructed solids in a persistent cache (photometry.cache): the suite uses a
+# fresh one of its own, so it neither reads nor fills the user's.
+os.environ.setdefault("PHOTOMETRY_CACHE_DIR", tempfile.mkdtemp(prefix="photometry-test-cache-"))
 
 # The real-file corpus lives outside the repository (../shared/photometry/real beside the
 # checkout, or wherever PHOTOMETRY_REAL_DIR points); tests that need it skip without it.

@@ -1,0 +1,133 @@
+"""A persistent cache of reconstructed solids, so a script that starts again loads its
+luminaires in well under a second instead of refitting every file.
+
+Entries are keyed by the SHA-256 of the file's bytes (not its name or date), the lamp tilt,
+the reconstruction settings and ``VERSION`` (raised whenever the reconstruction changes
+what it computes), and live in ``$PHOTOMETRY_CACHE_DIR``, else
+``$XDG_CACHE_HOME/mitsuba-photometric``, else ``~/.cache/mitsuba-photometric``;
+``PHOTOMETRY_CACHE=0`` turns the cache off. Writers write a temporary file and rename it
+into place (atomic on one file system), so concurrent writers and readers never see half an
+entry; an entry that cannot be read back whole is refitted with a warning and replaced.
+A cached solid is bit-identical to a fresh fit: the same float64 weights and float32 tables.
+"""
+
+import hashlib
+import json
+import os
+import tempfile
+import warnings
+
+import numpy as np
+
+from .errors import PhotometryWarning
+
+VERSION = 3
+
+
+def directory():
+    if os.environ.get("PHOTOMETRY_CACHE", "1") == "0":
+        return None
+    base = os.environ.get("PHOTOMETRY_CACHE_DIR")
+    if not base:
+        xdg = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        base = os.path.join(xdg, "mitsuba-photometric")
+    return base
+
+
+def key(raw, tilt_deg, settings):
+    h = hashlib.sha256()
+    h.update(raw)
+    h.update(json.dumps({"tilt_deg": float(tilt_deg), "settings": sorted((k, repr(v)) for k, v in settings.items()),
+                         "version": VERSION}).encode())
+    return h.hexdigest()
+
+
+def _arrays(solid):
+    """Everything a solid needs besides its model, as named numpy arrays."""
+    base = getattr(solid, "solid", solid)
+    out = {"symmetry": np.array(base.domain.symmetry), "method": np.array(base.method),
+           "fit_time": np.array(base.fit_time), "nodes": base.nodes, "node_values": base.node_values,
+           "n_levels": np.array(len(base.levels))}
+    for i, lv in enumerate(base.levels):
+        out[f"l{i}_scalars"] = np.array([lv.alpha, lv.omp])
+        out[f"l{i}_centres"], out[f"l{i}_weight"], out[f"l{i}_flux_coef"] = lv.centres, lv.weight, lv.flux_coef
+        out[f"l{i}_stats"] = np.array(json.dumps(lv.stats))
+    if solid is not base:
+        out["baked_resolution"] = np.array([solid.n_theta, solid.n_phi])
+        out["baked_table"] = solid.table
+        if solid.octahedral is not None:
+            out["baked_octahedral"] = solid.octahedral
+    return out
+
+
+def _solid(model, a):
+    from .reconstruction import Domain, Level
+    from .solid import BakedSolid, Solid
+    domain = Domain(model, str(a["symmetry"]))
+    levels = []
+    for i in range(int(a["n_levels"])):
+        alpha, omp = (float(x) for x in a[f"l{i}_scalars"])
+        levels.append(Level(alpha, omp, a[f"l{i}_centres"], a[f"l{i}_weight"], a[f"l{i}_flux_coef"],
+                            json.loads(str(a[f"l{i}_stats"]))))
+    solid = Solid(model, domain, levels, method=str(a["method"]), fit_time=float(a["fit_time"]),
+                  nodes=a["nodes"], node_values=a["node_values"])
+    if "baked_resolution" in a:
+        octahedral = a["baked_octahedral"] if "baked_octahedral" in a else None
+        solid = BakedSolid(solid, tuple(int(x) for x in a["baked_resolution"]), tables=(a["baked_table"], octahedral))
+    return solid
+
+
+def load(model, entry):
+    """The cached solid of ``entry`` (a key), or None; a damaged entry warns and is removed."""
+    folder = directory()
+    if folder is None:
+        return None
+    path = os.path.join(folder, entry + ".npz")
+    if not os.path.exists(path):
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return _solid(model, {k: data[k] for k in data.files})
+    except Exception as e:   # truncated, overwritten, foreign: never used
+        warnings.warn(f"{model.path}: damaged reconstruction cache entry {path} ({type(e).__name__}: {e}); "
+                      "refitting", PhotometryWarning)
+        try:
+            os.unlink(path)
+        except OSError:
+            pass
+        return None
+
+
+def store(solid, entry):
+    folder = directory()
+    if folder is None:
+        return None
+    try:
+        os.makedirs(folder, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=entry[:16], suffix=".tmp")
+        with os.fdopen(fd, "wb") as f:
+            np.savez(f, **_arrays(solid))
+        os.replace(tmp, os.path.join(folder, entry + ".npz"))
+        return os.path.join(folder, entry + ".npz")
+    except OSError:          # a read-only or full cache directory only costs the next run a fit
+        try:
+            os.unlink(tmp)
+        except (OSError, UnboundLocalError):
+            pass
+        return None
+
+
+def reconstruct(path, tilt_deg=0.0, **settings):
+    """``(model, solid, hit)``: the file's model and its reconstructed solid, from the cache
+    when an entry exists (hit), else fitted and stored."""
+    from . import load as load_file
+    with open(path, "rb") as f:
+        raw = f.read()
+    model = load_file(path, tilt_deg=tilt_deg)
+    entry = key(raw, tilt_deg, settings)
+    solid = load(model, entry)
+    if solid is not None:
+        return model, solid, True
+    solid = model.reconstruct(**settings)
+    store(solid, entry)
+    return model, solid, False
