@@ -130,13 +130,18 @@ def define(mi, dr):
             return mi.Float(0.0)
 
         def eval_direction(self, it, ds, active=True):
-            """Illuminance-giving intensity/d² arriving at `it` from the light (0 at d = 0)."""
-            local = self._local(-ds.d)
+            """Illuminance-giving intensity/d² arriving at `it` from the light (0 at d = 0).
+            The geometry is the light's own position (ds.p is that point): integrators such as
+            prb pass a detached ds, and the gradient with respect to where the light is and how
+            it is aimed must still flow."""
+            d = mi.Vector3f(self._position() - it.p)
+            dist2 = dr.squared_norm(d)
+            inv_dist = dr.rsqrt(dr.maximum(dist2, 1e-30))
+            local = self._local(-d * inv_dist)
             si = dr.zeros(mi.SurfaceInteraction3f)
             si.wavelengths = it.wavelengths
-            inv_dist = dr.rcp(ds.dist)
             value = self._spectrum(si, active) * self._candela(local) * inv_dist * inv_dist
-            return dr.select(active & (ds.dist > 0), value, 0.0)
+            return dr.select(active & (dist2 > 0), value, 0.0)
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             si = dr.zeros(mi.SurfaceInteraction3f)

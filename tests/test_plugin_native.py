@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import emitters
-from conftest import SCENES
+from conftest import SCENES, real_path
 
 WALL = f"{SCENES}/luminaires/wallwasher.ies"
 
@@ -159,3 +159,63 @@ def test_moving_the_shape_of_a_surface_luminaire_equals_a_fresh_load(kind, befor
     fresh = np.array(mi.render(fresh_scene, seed=1))
     assert edited.mean() > 0
     assert np.abs(edited - fresh).max() <= 1e-5 * fresh.max()
+
+
+def floor_under(path, integrator):
+    return mi.load_dict({
+        "type": "scene", "integrator": integrator,
+        "sensor": {"type": "orthographic",
+                   "to_world": T().look_at(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0]).scale([2, 2, 1]),
+                   "film": {"type": "hdrfilm", "width": 32, "height": 32, "rfilter": {"type": "box"}},
+                   "sampler": {"type": "independent", "sample_count": 16}},
+        "floor": {"type": "rectangle", "to_world": T().scale(2), "bsdf": {"type": "diffuse"}},
+        "lamp": {"type": "photometric_point", "filename": path}})
+
+
+def pose(x, z, tilt):
+    return T().translate([x, 0.0, z]).rotate([1, 0, 0], 180).rotate([0, 1, 0], tilt)
+
+
+def gradients(path, integrator, base=(0.2, 1.5, 20.0, 1.0), steps=(1e-2, 1e-2, 0.5, 1e-2)):
+    """d(mean floor radiance)/d(x, z, tilt in degrees, scale): Dr.Jit AD and central differences
+    at the same seed."""
+    scene = floor_under(path, integrator)
+    params = mi.traverse(scene)
+
+    def mean(x, z, tilt, scale):
+        params["lamp.to_world"] = type(params["lamp.to_world"])(pose(x, z, tilt))
+        params["lamp.scale"] = scale
+        params.update()
+        return float(np.array(mi.render(scene, seed=5)).mean())
+    fd = []
+    for i, h in enumerate(steps):
+        hi, lo = list(base), list(base)
+        hi[i] += h
+        lo[i] -= h
+        fd.append((mean(*hi) - mean(*lo)) / (2 * h))
+    x, z, tilt, scale = (mi.Float(v) for v in base)
+    dr.enable_grad(x, z, tilt, scale)
+    transform = mi.Transform4f().translate(mi.Vector3f(x, 0.0, z)).rotate(mi.Vector3f(1, 0, 0), 180.0) \
+        .rotate(mi.Vector3f(0, 1, 0), tilt)
+    params["lamp.to_world"] = type(params["lamp.to_world"])(transform)
+    params["lamp.scale"] = scale
+    params.update()
+    dr.backward(dr.mean(mi.render(scene, params=params, seed=5), axis=None))
+    return np.array([float(dr.grad(v)[0]) for v in (x, z, tilt, scale)]), np.array(fd)
+
+
+@pytest.mark.parametrize("name", ["wallwasher.ies", "cu-calc__3.IES"])
+def test_pose_and_scale_gradients_of_photometric_direct_match_finite_differences(name):
+    """On a floor under an asymmetric file (the bundled wall-washer, and a real one with no
+    symmetry from the corpus)."""
+    path = WALL if name == "wallwasher.ies" else real_path(name)
+    ad, fd = gradients(path, {"type": "photometric_direct"})
+    assert np.all(np.abs(fd) > 1e-3)
+    np.testing.assert_allclose(ad, fd, rtol=0.02)
+
+
+def test_prb_gradients_of_scale_and_aim_match_finite_differences():
+    """Mitsuba's prb detaches a light sample's position, so the receiver's cosine does not carry
+    the derivative with respect to where a point light is: only scale and aim are compared."""
+    ad, fd = gradients(WALL, {"type": "prb", "max_depth": 2})
+    np.testing.assert_allclose(ad[2:], fd[2:], rtol=0.02)
