@@ -317,8 +317,12 @@ def test_type_a_is_type_b_turned_about_the_beam_axis(tmp_path):
     v = "-90 -45 0 45 90"
     values = " ".join(["1 2 3 2 1", "4 5 6 5 4", "7 8 9 8 7"])
     text = ies_text(header="1 -1 1 5 3 3 2 0 0 0\n1 1 10", angles=f"{v}\n0 45 90", values=values)
-    with pytest.warns(PhotometryWarning, match="disagree at the pole"):   # H = ±90° is one direction
+    with pytest.warns(PhotometryWarning, match="disagree at the pole") as caught:   # H = ±90° is one direction
         m = load_text(tmp_path, text)
+    poles = [str(w.message) for w in caught if "pole" in str(w.message)]
+    # In the file's own angles: a Type A/B pole is H = ±90°, not a θ of the internal frame.
+    assert any("horizontal angle H = 90°" in t or "horizontal angle H = -90°" in t for t in poles), poles
+    assert not any("θ" in t for t in poles)
     assert m.photometric_type == "A" and m.symmetry == "lateral"
     np.testing.assert_allclose(m.canonical_to_local(*m.file_to_canonical(0.0, 0.0)), [0, 0, 1], atol=1e-12)
     np.testing.assert_allclose(m.canonical_to_local(*m.file_to_canonical(90.0, 0.0)), [1, 0, 0], atol=1e-12)
