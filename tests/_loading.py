@@ -128,6 +128,7 @@ def main(argv=None):
         images.append(img)
         del scene
     out["diff_formats"] = relative_difference(images[0], images[1])
+    out["mean"] = float(images[0].mean())
     for name, counter in (("fits", common.FIT_COUNT), ("cache_hits", common.CACHE_HITS)):
         counts = {}
         for key, count in counter.items():
