@@ -67,9 +67,15 @@ def write_png(path, values, quantity="luminance", value_range=None, log=False, t
         title = f"{title}\n" if title else ""
         ax.set_title(f"{title}mean {finite.mean():.3g}, max {finite.max():.3g} "
                      f"{'cd/m²' if quantity == 'luminance' else 'lx'}", fontsize=9)
+    save_figure(fig, path)
+
+
+def save_figure(fig, path, dpi=110):
+    """Write a matplotlib figure (its folder made if needed) and close it."""
+    import matplotlib.pyplot as plt
     fig.tight_layout()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
 
 

@@ -91,7 +91,5 @@ def isolux_png(path, a, b, lux, labels=("x (m)", "y (m)"), title="", levels=10):
     ax.set_aspect("equal")
     ax.set_title(f"{title}\nmin {s['min']:.1f}  mean {s['mean']:.1f}  max {s['max']:.1f} lux, "
                  f"U0 = {s['uniformity']:.2f}", fontsize=9)
-    fig.tight_layout()
-    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    from .falsecolor import save_figure
+    save_figure(fig, path)

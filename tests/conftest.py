@@ -69,3 +69,18 @@ def fitted_solid(path, **settings):
         solid = model.reconstruct(**settings)
     solid.fit_warnings = [str(w.message) for w in caught]
     return solid
+
+
+@pytest.fixture
+def rgb():
+    """The llvm_ad_rgb variant with this project's plugins registered."""
+    import emitters
+    import mitsuba as mi
+    mi.set_variant("llvm_ad_rgb")
+    emitters.register()
+
+
+def T():
+    """A scalar transform of the current variant (for scene dictionaries)."""
+    import mitsuba as mi
+    return mi.ScalarTransform4f()

@@ -7,21 +7,12 @@ import drjit as dr
 import mitsuba as mi
 import pytest
 
-import emitters
-from conftest import SCENES
+from conftest import SCENES, T
 
 SPOT = f"{SCENES}/luminaires/spot.ies"
 WALL = f"{SCENES}/luminaires/wallwasher.ies"
 
-
-@pytest.fixture(autouse=True)
-def rgb():
-    mi.set_variant("llvm_ad_rgb")
-    emitters.register()
-
-
-def T():
-    return mi.ScalarTransform4f()
+pytestmark = pytest.mark.usefixtures("rgb")
 
 
 def direction_test(shape, receiver, normal=(0.0, 0.0, 1.0), res=101, ires=64, samples=1_000_000):

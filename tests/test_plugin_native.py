@@ -8,19 +8,11 @@ import numpy as np
 import pytest
 
 import emitters
-from conftest import SCENES, real_path
+from conftest import SCENES, T, real_path
 
 WALL = f"{SCENES}/luminaires/wallwasher.ies"
 
-
-@pytest.fixture(autouse=True)
-def rgb():
-    mi.set_variant("llvm_ad_rgb")
-    emitters.register()
-
-
-def T():
-    return mi.ScalarTransform4f()
+pytestmark = pytest.mark.usefixtures("rgb")
 
 
 def point_scene(to_world, scale=1.0, **lamp):
