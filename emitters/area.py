@@ -103,6 +103,17 @@ def define(mi, dr):
                 self.frame_rows = luminaire_frame(lin)               # world → luminaire
             return self.source
 
+        # -- what photometric_direct walks (its public interface) ------------------------
+        walk_kind = "planar"
+
+        def walk_geometry(self):
+            """The source's world geometry (``subdivision.PlanarSource``)."""
+            return self._geo()
+
+        def walk_radiance(self, si, w, cos_s):
+            """Radiance toward the unit world direction w from the source's side (cos_s = cos θ)."""
+            return self._radiance(si, w, cos_s, mi.Bool(True))
+
         def _local(self, w):
             return rotate(mi, dr, self.frame_rows, w)
 

@@ -298,6 +298,17 @@ def define(mi, dr):
                                                              **self.settings))
             return self.tube
 
+        # -- what photometric_direct walks (its public interface) ------------------------
+        walk_kind = "tube"
+
+        def walk_geometry(self):
+            """The tube's geometry and its caps' (``subdivision.PlanarSource``, empty without caps)."""
+            return self._geo(), self.cap_sources
+
+        def walk_radiance(self, si, w, cos_s):
+            """Radiance toward the unit world direction w (uniform over the tube and its caps)."""
+            return self._radiance(si, w, mi.Bool(True))
+
         # -- radiance ----------------------------------------------------------------
         def _projected_area(self, w):
             t = self.tube

@@ -62,9 +62,6 @@ def define(mi, dr):
             raise photometry.PhotometryError(f"{PLUGIN}: parameters 'subdivision_depth' + 2 'occlusion_depth' must "
                                              "not exceed 31 (one bit a level)")
 
-    def is_ours(emitter, name):
-        return type(emitter).__name__ == name
-
     class PlanarLeaves:
         """The leaves of a rectangle or disk seen from receivers ``si``."""
 
@@ -189,7 +186,7 @@ def define(mi, dr):
 
         # -- per emitter ---------------------------------------------------------
         def _point(self, scene, em, si, brdf, active):
-            p = em._position()
+            p = em.walk_position()
             d = mi.Vector3f(p - si.p)
             dist = dr.norm(d)
             w = d / dist
@@ -206,19 +203,16 @@ def define(mi, dr):
                                 max_depth=self.settings["max_depth"], point_ratio=self.settings["point_ratio"])
 
         def _area(self, scene, em, si, brdf, active):
-            src = self._source(em._geo())
-            adapter = PlanarLeaves(src, si, self.settings["leaf"],
-                                   lambda sp, w, cos_s: em._radiance(sp, w, cos_s, mi.Bool(True)))
+            src = self._source(em.walk_geometry())
+            adapter = PlanarLeaves(src, si, self.settings["leaf"], em.walk_radiance)
             return self._walk(scene, si, brdf, adapter, adapter.go & mi.Bool(active))
 
         def _tube(self, scene, em, si, brdf, active):
-            tube = em._geo()
-            side = TubeLeaves(tube, self.settings, si, self.settings["leaf"],
-                              lambda sp, w, cos_s: em._radiance(sp, w, mi.Bool(True)))
+            tube, caps = em.walk_geometry()
+            side = TubeLeaves(tube, self.settings, si, self.settings["leaf"], em.walk_radiance)
             result = self._walk(scene, si, brdf, side, side.go & mi.Bool(active))
-            for cap in em.cap_sources:
-                leaves = PlanarLeaves(self._source(cap), si, self.settings["leaf"],
-                                      lambda sp, w, cos_s: em._radiance(sp, w, mi.Bool(True)))
+            for cap in caps:
+                leaves = PlanarLeaves(self._source(cap), si, self.settings["leaf"], em.walk_radiance)
                 result += self._walk(scene, si, brdf, leaves, leaves.go & mi.Bool(active))
             return result
 
@@ -338,13 +332,11 @@ def define(mi, dr):
             when a sampler is given, else they are left out."""
             result = dr.zeros(mi.Spectrum, dr.width(si.p))
             self._stats = []
+            walks = {"point": self._point, "planar": self._area, "tube": self._tube}
             for em in scene.emitters():
-                if is_ours(em, "PhotometricArea"):
-                    result += self._area(scene, em, si, brdf, active)
-                elif is_ours(em, "PhotometricPoint"):
-                    result += self._point(scene, em, si, brdf, active)
-                elif is_ours(em, "PhotometricCylinder"):
-                    result += self._tube(scene, em, si, brdf, active)
+                kind = getattr(em, "walk_kind", None)         # this project's luminaires
+                if kind in walks:
+                    result += walks[kind](scene, em, si, brdf, active)
                 elif sampler is not None:
                     result += self._other(scene, em, si, brdf, sampler, active)
             return result

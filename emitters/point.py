@@ -94,6 +94,13 @@ def define(mi, dr):
             """Luminaire-frame direction of a world direction (unit when w is)."""
             return to_frame(mi, dr, self.rows, w)
 
+        # -- what photometric_direct walks (its public interface) ---------------
+        walk_kind = "point"
+
+        def walk_position(self):
+            """The luminaire's position (Dr.Jit, differentiable in to_world)."""
+            return self.position
+
         # -- helpers -----------------------------------------------------------
         def _position(self):
             return self.position
