@@ -54,9 +54,8 @@ PLUGIN = "photometric_area"
 
 
 def define(mi, dr):
-    from .common import (color_norm, load_emission, luminaire_frame, offset_origin, plugin_error, put_emission, rotate,
-                         shares_luminaire, subdivision_settings)
-    from .point import spectral_tools
+    from .common import (color_norm, load_emission, luminaire_frame, offset_origin, plugin_error, put_emission,
+                         rotate, shares_luminaire, spectral_tools, subdivision_settings)
     from .subdivision import PlanarSource
 
     shifted = spectral_tools(mi, dr)

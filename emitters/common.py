@@ -11,7 +11,25 @@ import numpy as np
 
 import photometry
 
+# Rec. 709 / sRGB luminance weights: Y of a linear RGB value, in cd/m² for radiance in cd/m².
+LUMA = np.array([0.2126, 0.7152, 0.0722])
 RECONSTRUCTION_DEFAULTS = {"levels": None, "tolerance": 0.008, "mode": "baked", "method": "lsq"}
+
+
+def spectral_tools(mi, dr):
+    """``shifted(sample)``: one sample spread over the wavelength channels (Mitsuba's
+    math::sample_shifted, which Python does not expose)."""
+    Wavelength = type(dr.zeros(mi.SurfaceInteraction3f).wavelengths)
+    n_wavelengths = dr.size_v(Wavelength)
+
+    def _frac(x):
+        return x - dr.floor(x)
+
+    def shifted(sample):
+        if n_wavelengths <= 0:
+            return dr.zeros(Wavelength)
+        return Wavelength(*[_frac(sample + i / n_wavelengths) for i in range(n_wavelengths)])
+    return shifted
 
 
 def plugin_error(plugin, parameter, problem):

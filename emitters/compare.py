@@ -2,7 +2,7 @@
 
 import numpy as np
 
-LUMA = np.array([0.2126, 0.7152, 0.0722])
+from .common import LUMA  # noqa: E402  (one definition of the luminance weights)
 
 
 def read_image(path):

@@ -49,8 +49,8 @@ PLUGIN = "photometric_cylinder"
 
 def define(mi, dr):
     from .common import (choice, color_norm, load_emission, offset_origin, plugin_error, put_emission,
-                         reconstruction_settings, renamed, rotate, shares_luminaire, subdivision_settings)
-    from .point import spectral_tools
+                         reconstruction_settings, renamed, rotate, shares_luminaire, spectral_tools,
+                         subdivision_settings)
     from .subdivision import PlanarSource, normalised_fit
 
     shifted = spectral_tools(mi, dr)

@@ -7,7 +7,7 @@ import os
 
 import numpy as np
 
-LUMA = np.array([0.2126, 0.7152, 0.0722])
+from .common import LUMA  # noqa: E402  (one definition of the luminance weights)
 UNITS = {"luminance": "luminance (cd/m²)", "illuminance": "illuminance (lx)"}
 
 

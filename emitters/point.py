@@ -34,22 +34,6 @@ Units: intensity in candela; a diffuse surface of albedo ρ then has radiance
 import math
 
 
-def spectral_tools(mi, dr):
-    """``shifted(sample)``: one sample spread over the wavelength channels (Mitsuba's
-    math::sample_shifted, which Python does not expose)."""
-    Wavelength = type(dr.zeros(mi.SurfaceInteraction3f).wavelengths)
-    n_wavelengths = dr.size_v(Wavelength)
-
-    def _frac(x):
-        return x - dr.floor(x)
-
-    def shifted(sample):
-        if n_wavelengths <= 0:
-            return dr.zeros(Wavelength)
-        return Wavelength(*[_frac(sample + i / n_wavelengths) for i in range(n_wavelengths)])
-    return shifted
-
-
 PLUGIN = "photometric_point"
 
 
@@ -60,8 +44,8 @@ def _settings_only(props):
 
 
 def define(mi, dr):
-    from .common import (color_norm, constant_texture, frame_of, from_frame, luminaire, number, reconstruction_settings,
-                         shares_luminaire, to_frame)
+    from .common import (color_norm, constant_texture, frame_of, from_frame, luminaire, number,
+                         reconstruction_settings, shares_luminaire, spectral_tools, to_frame)
 
     _shifted = spectral_tools(mi, dr)
     TRANSFORM = getattr(mi, "AffineTransform4f", None) or mi.Transform4f

@@ -7,7 +7,7 @@ change of a luminaire's scale moves it by ~1 %) and by a block-averaged relative
 
 import numpy as np
 
-LUMA = np.array([0.2126, 0.7152, 0.0722])
+from .common import LUMA  # noqa: E402  (one definition of the luminance weights)
 BLOCK = 8
 
 
