@@ -51,7 +51,7 @@ def define(mi, dr):
     from .common import (choice, color_norm, load_emission, offset_origin, plugin_error, put_emission,
                          reconstruction_settings, renamed, rotate, shares_luminaire, spectral_tools,
                          subdivision_settings)
-    from .subdivision import PlanarSource, normalised_fit
+    from .subdivision import PlanarSource, descend_bintree, normalised_fit
 
     shifted = spectral_tools(mi, dr)
     TWO_PI = 2.0 * math.pi
@@ -181,47 +181,27 @@ def define(mi, dr):
             return (depth >= self.max_depth) | ((depth == 0) & small) | (small & (omega < self.threshold))
 
         def descend(self, ctx, xi=None, target=None, active=True):
-            """As PlanarSource.descend, over (s, t), midpoint cuts of the longer chord side."""
+            """As PlanarSource.descend (the same walk), over (s, t), midpoint cuts of the longer
+            chord side. Returns (s0, s1, t0, t1, prob, depth, x, y)."""
             zero, one = mi.Float(0.0), mi.Float(1.0)
-            x = mi.Float(xi[0] if xi is not None else 0.5)
-            y = mi.Float(xi[1] if xi is not None else 0.5)
-            ts = mi.Float(target[0] if target is not None else 0.0)
-            tt = mi.Float(target[1] if target is not None else 0.0)
-            sampling = xi is not None
             go = mi.Bool(active) & ctx["outside"] & ~self.is_leaf(ctx, mi.Float(0.0), zero, one, zero, one,
                                                                   mi.UInt32(0))
 
-            def body(go, s0, s1, t0, t1, prob, depth, x, y):
+            def split(omega, s0, s1, t0, t1):
                 p = self._chord(ctx, s0, s1, t0, t1)
                 along_s = dr.norm(p[1] - p[0]) >= self.length * (t1 - t0)
-                sm, tm = 0.5 * (s0 + s1), 0.5 * (t0 + t1)
-                lo = (s0, dr.select(along_s, sm, s1), t0, dr.select(along_s, t1, tm))
-                hi = (dr.select(along_s, sm, s0), s1, dr.select(along_s, t0, tm), t1)
+                cut = dr.select(along_s, 0.5 * (s0 + s1), 0.5 * (t0 + t1))
+                lo = (s0, dr.select(along_s, cut, s1), t0, dr.select(along_s, t1, cut))
+                hi = (dr.select(along_s, cut, s0), s1, dr.select(along_s, t0, cut), t1)
                 om_lo, om_hi = self.solid_angle(ctx, *lo), self.solid_angle(ctx, *hi)
                 w_lo, w_hi = self.weight(ctx, om_lo, *lo), self.weight(ctx, om_hi, *hi)
                 total = w_lo + w_hi
                 p_lo = dr.clip(dr.select(total > 0, w_lo / dr.maximum(total, 1e-38), 0.5), 1e-6, 1.0 - 1e-6)
-                if sampling:
-                    use_x = (depth & 1) == 0
-                    z = dr.select(use_x, x, y)
-                    take_lo = z < p_lo
-                    z = dr.clip(dr.select(take_lo, z / p_lo, (z - p_lo) / (1.0 - p_lo)), 0.0, 0.99999994)
-                    x, y = dr.select(use_x, z, x), dr.select(use_x, y, z)
-                else:
-                    take_lo = dr.select(along_s, ts < sm, tt < tm)
-                prob *= dr.select(take_lo, p_lo, 1.0 - p_lo)
-                s0, s1 = dr.select(take_lo, lo[0], hi[0]), dr.select(take_lo, lo[1], hi[1])
-                t0, t1 = dr.select(take_lo, lo[2], hi[2]), dr.select(take_lo, lo[3], hi[3])
-                omega = dr.select(take_lo, om_lo, om_hi)
-                depth += 1
-                go = ~self.is_leaf(ctx, omega, s0, s1, t0, t1, depth)
-                return go, s0, s1, t0, t1, prob, depth, x, y
+                return along_s, cut, om_lo, om_hi, p_lo
 
-            state = dr.while_loop(state=(go, mi.Float(zero), mi.Float(one), mi.Float(zero), mi.Float(one),
-                                         mi.Float(1.0), mi.UInt32(0), x, y),
-                                  cond=lambda go, *_: go, body=body,
-                                  labels=("go", "s0", "s1", "t0", "t1", "prob", "depth", "x", "y"))
-            return state[1:]
+            return descend_bintree(split, lambda omega, s0, s1, t0, t1, depth: self.is_leaf(ctx, omega, s0, s1, t0, t1,
+                                                                                            depth),
+                                   go, mi.Float(0.0), xi, target)
 
         def corner_fit(self, ctx, s0, s1, t0, t1, depth):
             """Bilinear fit, at the leaf's corners, of the integrand per unit (s, t): cos α cos θ /

@@ -41,6 +41,51 @@ def normalised_fit(values):
     return [dr.maximum(v * scale, 0.1) for v in values]
 
 
+def descend_bintree(split, is_leaf, go, omega, xi=None, target=None):
+    """The walk down a solid-angle bintree over [0, 1]², shared by planar and tube sources.
+
+    ``split(omega, u0, u1, v0, v1)`` gives (cut along u?, cut position, the children's solid
+    angles, the lower child's probability); ``is_leaf(omega, u0, u1, v0, v1, depth)`` ends the
+    walk. With ``xi`` (two uniform numbers, reused level by level, x at even depths) the child is
+    drawn by its probability; with ``target`` the walk follows the leaf holding that point.
+    Returns (u0, u1, v0, v1, prob, depth, x, y)."""
+    zero, one = mi.Float(0.0), mi.Float(1.0)
+    x = mi.Float(xi[0] if xi is not None else 0.5)
+    y = mi.Float(xi[1] if xi is not None else 0.5)
+    tu = mi.Float(target[0] if target is not None else 0.0)
+    tv = mi.Float(target[1] if target is not None else 0.0)
+    sampling = xi is not None
+
+    def body(go, u0, u1, v0, v1, prob, depth, omega, x, y):
+        along_u, t, om_lo, om_hi, p_lo = split(omega, u0, u1, v0, v1)
+        if sampling:
+            use_x = (depth & 1) == 0
+            z = dr.select(use_x, x, y)
+            take_lo = z < p_lo
+            z = dr.select(take_lo, z / p_lo, (z - p_lo) / (1.0 - p_lo))
+            z = dr.clip(z, 0.0, 0.99999994)
+            x = dr.select(use_x, z, x)
+            y = dr.select(use_x, y, z)
+        else:
+            take_lo = dr.select(along_u, tu, tv) < t
+        prob *= dr.select(take_lo, p_lo, 1.0 - p_lo)
+        omega = dr.select(take_lo, om_lo, om_hi)
+        u1 = dr.select(take_lo & along_u, t, u1)
+        v1 = dr.select(take_lo & ~along_u, t, v1)
+        u0 = dr.select(~take_lo & along_u, t, u0)
+        v0 = dr.select(~take_lo & ~along_u, t, v0)
+        depth += 1
+        go = ~is_leaf(omega, u0, u1, v0, v1, depth)
+        return go, u0, u1, v0, v1, prob, depth, omega, x, y
+
+    state = dr.while_loop(state=(mi.Bool(go), mi.Float(zero), mi.Float(one), mi.Float(zero), mi.Float(one),
+                                 mi.Float(1.0), mi.UInt32(0), mi.Float(omega), x, y),
+                          cond=lambda go, *_: go, body=body,
+                          labels=("go", "u0", "u1", "v0", "v1", "prob", "depth", "omega", "x", "y"))
+    _, u0, u1, v0, v1, prob, depth, _, x, y = state
+    return u0, u1, v0, v1, prob, depth, x, y
+
+
 class PlanarSource:
     """World-space parametrisation of a rectangle or disk shape, and its bintree."""
 
@@ -210,48 +255,14 @@ class PlanarSource:
         h = self.height(r)
         nr = mi.Vector3f(nr)
         zero, one = mi.Float(0.0), mi.Float(1.0)
-        u0, u1, v0, v1 = mi.Float(zero), mi.Float(one), mi.Float(zero), mi.Float(one)
-        prob = mi.Float(1.0)
-        depth = mi.UInt32(0)
         # The root's solid angle only steers the published cut; the midpoint bintree needs
         # none at the root (a root is a leaf exactly when it is far: see is_leaf).
         omega = self.root_solid_angle(rel, h) if self.newton_steps else mi.Float(0.0)
-        x = mi.Float(xi[0] if xi is not None else 0.5)
-        y = mi.Float(xi[1] if xi is not None else 0.5)
-        tu = mi.Float(target_uv[0] if target_uv is not None else 0.0)
-        tv = mi.Float(target_uv[1] if target_uv is not None else 0.0)
-        sampling = xi is not None
-        go = mi.Bool(active) & (h > 0) & ~self.is_leaf(rel, h, omega, u0, u1, v0, v1, depth)
-
-        def cond(go, *_):
-            return go
-
-        def body(go, u0, u1, v0, v1, prob, depth, omega, x, y):
-            along_u, t, om_lo, om_hi, p_lo = self.split(rel, h, nr, omega, u0, u1, v0, v1)
-            if sampling:
-                use_x = (depth & 1) == 0
-                z = dr.select(use_x, x, y)
-                take_lo = z < p_lo
-                z = dr.select(take_lo, z / p_lo, (z - p_lo) / (1.0 - p_lo))
-                z = dr.clip(z, 0.0, 0.99999994)
-                x = dr.select(use_x, z, x)
-                y = dr.select(use_x, y, z)
-            else:
-                coord = dr.select(along_u, tu, tv)
-                take_lo = coord < t
-            prob *= dr.select(take_lo, p_lo, 1.0 - p_lo)
-            omega = dr.select(take_lo, om_lo, om_hi)
-            u1 = dr.select(take_lo & along_u, t, u1)
-            v1 = dr.select(take_lo & ~along_u, t, v1)
-            u0 = dr.select(~take_lo & along_u, t, u0)
-            v0 = dr.select(~take_lo & ~along_u, t, v0)
-            depth += 1
-            go = ~self.is_leaf(rel, h, omega, u0, u1, v0, v1, depth)
-            return go, u0, u1, v0, v1, prob, depth, omega, x, y
-
-        state = dr.while_loop(state=(go, u0, u1, v0, v1, prob, depth, omega, x, y), cond=cond, body=body,
-                              labels=("go", "u0", "u1", "v0", "v1", "prob", "depth", "omega", "x", "y"))
-        _, u0, u1, v0, v1, prob, depth, omega, x, y = state
+        go = mi.Bool(active) & (h > 0) & ~self.is_leaf(rel, h, omega, zero, one, zero, one, mi.UInt32(0))
+        u0, u1, v0, v1, prob, depth, x, y = descend_bintree(
+            lambda omega, u0, u1, v0, v1: self.split(rel, h, nr, omega, u0, u1, v0, v1),
+            lambda omega, u0, u1, v0, v1, depth: self.is_leaf(rel, h, omega, u0, u1, v0, v1, depth),
+            go, omega, xi, target_uv)
         return u0, u1, v0, v1, prob, depth, (x, y)
 
     # -- sampling a point in a leaf -------------------------------------------------
