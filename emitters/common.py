@@ -135,7 +135,7 @@ def load_emission(emitter, props, plugin, settings=None):
     else:
         emitter.radiance = constant_texture(emitter, plugin, props, "radiance")
         emitter.luminaire = None
-    emitter.color_norm = color_norm(mi, dr, emitter)
+    emitter.color_norm = color_norm(mi, dr, emitter, intensity_key(props))
 
 
 def texture_luminance(mi, dr, texture):
@@ -152,20 +152,35 @@ def texture_luminance(mi, dr, texture):
     return float(np.array(mi.luminance(value) if mi.is_rgb else value[0]).ravel()[0])
 
 
-def color_norm(mi, dr, emitter):
+_COLOR_NORMS = {}
+
+
+def color_norm(mi, dr, emitter, key=None):
     """The factor that gives a file luminaire's ``intensity`` colour unit luminance, so a warm
     tint keeps the file's candela (pbrt-v4 does the same for photometric lights); 1 with
-    ``raw_intensity`` (the colour multiplies the candela as given) or without a file."""
-    if emitter.luminaire is None or emitter.raw_intensity:
+    ``raw_intensity`` (the colour multiplies the candela as given), without a file, or for the
+    default white. ``key`` (the colour as the scene wrote it) shares one evaluation among
+    luminaires of one colour: evaluating Dr.Jit on a loader thread lets it run other loader tasks
+    meanwhile, so constructions must evaluate as little as possible (see ``Luminaire``)."""
+    if emitter.luminaire is None or emitter.raw_intensity or key == "":
         return 1.0
-    white = mi.Properties().get_emissive_texture("white", 1.0) if hasattr(mi.Properties(), "get_emissive_texture") \
-        else None
+    cache_key = (mi.variant(), key)
+    if key is not None and cache_key in _COLOR_NORMS:
+        return _COLOR_NORMS[cache_key]
+    white = mi.Properties().get_emissive_texture("white", 1.0)
     lum = texture_luminance(mi, dr, emitter.intensity)
-    ref = texture_luminance(mi, dr, white) if white is not None else 1.0
+    ref = texture_luminance(mi, dr, white)
     if not lum > 0:
         raise photometry.PhotometryError(f"{type(emitter).__name__}: 'intensity' has zero luminance: it would "
                                          "switch the luminaire off (use scale=0 for that, or raw_intensity=true)")
+    if key is not None:
+        _COLOR_NORMS[cache_key] = ref / lum
     return ref / lum
+
+
+def intensity_key(props):
+    """The ``intensity`` as the scene wrote it ("" when absent: the default white)."""
+    return props.as_string("intensity") if "intensity" in props else ""
 
 
 def shares_luminaire(cls):

@@ -44,7 +44,7 @@ def _settings_only(props):
 
 
 def define(mi, dr):
-    from .common import (color_norm, constant_texture, frame_of, from_frame, luminaire, number,
+    from .common import (color_norm, constant_texture, intensity_key, frame_of, from_frame, luminaire, number,
                          reconstruction_settings, shares_luminaire, spectral_tools, to_frame)
 
     _shifted = spectral_tools(mi, dr)
@@ -62,7 +62,7 @@ def define(mi, dr):
             self.luminaire = luminaire(self.filename, self.props, reconstruction_settings(props, PLUGIN)) \
                 if self.filename else None
             self.raw_intensity = bool(props.get("raw_intensity", False))
-            self.color_norm = color_norm(mi, dr, self)
+            self.color_norm = color_norm(mi, dr, self, intensity_key(props))
             dr.make_opaque(self.scale)
             self.to_world = TRANSFORM(self.world_transform())
             self._update_frame()

@@ -18,6 +18,7 @@ from emitters.illuminance import compute
 HERE = os.path.dirname(os.path.abspath(__file__))
 TIMEOUT_S = 300
 CASES = [(n, files, kinds) for kinds, files in (("point", 1), ("point", 4), ("mixed", 4)) for n in (2, 3, 8, 64)]
+CASES += [(256, 1, "point"), (256, 4, "point")]          # a real lighting scene's count
 
 
 @pytest.mark.parametrize("n,files,kinds", CASES)

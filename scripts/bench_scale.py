@@ -1,0 +1,109 @@
+"""Scenes of many luminaires against the same number of Mitsuba built-ins: load time, first
+render, steady render and resident memory, each configuration in a fresh process.
+
+    python scripts/bench_scale.py [--n 1 4 16 64 256] [--kinds point area] [--out docs/bench_scale]
+
+N luminaires on a grid 1 m apart, 3 m over a floor, aimed down; 256², path tracing (depth 3),
+``--spp`` samples. ``point``: N ``photometric_point`` of one file (and of 4 files) against N
+built-in ``point``; ``area``: N ``photometric_area`` 0.3 m panels against N built-in ``area``
+lights on the same rectangles. A built-in/built-in pair in the same run is the control for the
+machine's noise. Reconstruction cache off, so "load" includes one fit per distinct file.
+"""
+
+import photometry  # noqa: F401  (points Dr.Jit at a working LLVM before it starts)
+import argparse
+import json
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+FILES = [os.path.join(HERE, "..", "scenes", "luminaires", f"{n}.ies") for n in ("troffer", "batwing", "wallwasher", "road")]
+
+
+def child(n, light, files, spp, res):
+    """Run in the fresh process: build, load, render, measure."""
+    import resource
+    import time
+
+    import drjit as dr
+    import mitsuba as mi
+    mi.set_variant("llvm_ad_rgb")
+    import emitters
+    emitters.register()
+    T = mi.ScalarTransform4f
+    side = max(1, int(round(n ** 0.5)))
+    scene = {"type": "scene", "integrator": {"type": "path", "max_depth": 3},
+             "sensor": {"type": "perspective", "fov": 60,
+                        "to_world": T().look_at(origin=[side / 2, -side, side + 3], target=[side / 2, side / 2, 0],
+                                                up=[0, 0, 1]),
+                        "film": {"type": "hdrfilm", "width": res, "height": res},
+                        "sampler": {"type": "independent", "sample_count": spp}},
+             "floor": {"type": "rectangle", "to_world": T().translate([side / 2, side / 2, 0]).scale(side + 4),
+                       "bsdf": {"type": "diffuse"}}}
+    for i in range(n):
+        pose = T().translate([float(i % side), float(i // side), 3.0]).rotate([1, 0, 0], 180)
+        f = FILES[i % files]
+        if light == "point":
+            scene[f"l{i}"] = {"type": "point", "to_world": pose, "intensity": 200.0}
+        elif light == "photometric_point":
+            scene[f"l{i}"] = {"type": "photometric_point", "filename": f, "to_world": pose}
+        elif light == "area":
+            scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
+                              "emitter": {"type": "area", "radiance": 500.0}}
+        else:
+            scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
+                              "emitter": {"type": "photometric_area", "filename": f}}
+    start = time.perf_counter()
+    s = mi.load_dict(scene)
+    load = time.perf_counter() - start
+
+    def render():
+        t = time.perf_counter()
+        img = mi.render(s, seed=1)
+        dr.eval(img)
+        dr.sync_thread()
+        return time.perf_counter() - t
+    first = render()
+    steady = sorted(render() for _ in range(3))[1]
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return {"n": n, "light": light, "files": files, "load_s": load, "first_s": first, "steady_s": steady,
+            "rss_mb": rss}
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--n", type=int, nargs="+", default=[1, 4, 16, 64, 256])
+    ap.add_argument("--kinds", nargs="+", default=["point", "area"])
+    ap.add_argument("--spp", type=int, default=16)
+    ap.add_argument("--res", type=int, default=256)
+    ap.add_argument("--out", default="out/bench_scale")
+    ap.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        n, light, files, spp, res = args.child
+        print(json.dumps(child(int(n), light, int(files), int(spp), int(res))))
+        return
+    env = dict(os.environ, PHOTOMETRY_CACHE="0")
+    rows = []
+    for kind in args.kinds:
+        configs = [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)] if kind == "point" \
+            else [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)]
+        for n in args.n:
+            for light, files in configs:
+                run = subprocess.run([sys.executable, __file__, "--child", str(n), light, str(files), str(args.spp),
+                                      str(args.res)], capture_output=True, text=True, env=env, timeout=1800)
+                if run.returncode != 0:
+                    raise SystemExit(run.stderr[-2000:])
+                rows.append(json.loads(run.stdout.strip().splitlines()[-1]))
+                r = rows[-1]
+                print(f"{kind:5s} N={n:4d} {light:18s} files={files}: load {r['load_s']:6.2f} s, first "
+                      f"{r['first_s']:6.2f} s, steady {r['steady_s']:6.3f} s, {r['rss_mb']:7.1f} MB", flush=True)
+    os.makedirs(os.path.dirname(os.path.abspath(args.out)) or ".", exist_ok=True)
+    with open(args.out + ".json", "w") as f:
+        json.dump(rows, f, indent=1)
+    print(f"wrote {args.out}.json")
+
+
+if __name__ == "__main__":
+    main()
