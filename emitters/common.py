@@ -268,22 +268,17 @@ class Luminaire:
     fitting one, gets this handle at once and reads the solid at first use, when loading has
     finished."""
 
-    def __init__(self, key, model):
-        self.key, self.model = key, model
+    def __init__(self, key, model, raw):
+        self.key, self.model, self._raw = key, model, raw
         self._done = threading.Event()
         self._solid = self._sampler = self._error = None
 
     def _build(self, settings):
         try:
-            with open(self.key[0], "rb") as f:
-                entry = photometry.cache.key(f.read(), self.key[2], settings)
-            solid = photometry.cache.load(self.model, entry)      # numpy only: safe on loader threads
-            if solid is None:
-                FIT_COUNT[self.key] += 1
-                solid = self.model.reconstruct(**settings)
-                photometry.cache.store(solid, entry)
-            else:
-                CACHE_HITS[self.key] += 1
+            # A cache hit is numpy only; a fit runs Dr.Jit, which is why nobody waits for it.
+            solid, hit = photometry.cache.solid(self.model, self._raw, self.key[2], settings)
+            (CACHE_HITS if hit else FIT_COUNT)[self.key] += 1
+            self._raw = None
             table = getattr(solid, "table", None)
             if table is None:
                 table = solid.baked((181, 361)).table
@@ -327,12 +322,13 @@ def load_luminaire(filename, tilt_deg=0.0, **settings):
         entry = _LUMINAIRES.get(key)
         if entry is not None:
             return entry
-    model = photometry.load(path, tilt_deg=tilt_deg)        # numpy only: no task runs meanwhile
+    raw = photometry.read_bytes(path)
+    model = photometry.load(path, tilt_deg=tilt_deg, raw=raw)        # numpy only: no task runs meanwhile
     with _LOCK:
         entry = _LUMINAIRES.get(key)
         if entry is not None:
             return entry
-        entry = _LUMINAIRES[key] = Luminaire(key, model)
+        entry = _LUMINAIRES[key] = Luminaire(key, model, raw)
     try:
         entry._build(settings)
     except BaseException:
@@ -340,11 +336,6 @@ def load_luminaire(filename, tilt_deg=0.0, **settings):
             _LUMINAIRES.pop(key, None)       # a later load tries again
         raise
     return entry
-
-
-def load_solid(filename, tilt_deg=0.0, **settings):
-    """The reconstructed solid of a luminaire file, fitted once per file and settings."""
-    return load_luminaire(filename, tilt_deg, **settings).solid
 
 
 class DirectionSampler:

@@ -37,12 +37,6 @@ import math
 PLUGIN = "photometric_point"
 
 
-def _settings_only(props):
-    """The reconstruction settings of the properties, kept to load a new ``filename`` later
-    (a plain dict: a Properties object holds references the emitter must not keep)."""
-    return {k: props[k] for k in ("tilt_deg", "levels", "tolerance", "mode", "method", "resolution") if k in props}
-
-
 def define(mi, dr):
     from .common import (color_norm, constant_texture, intensity_key, frame_of, from_frame, luminaire, number,
                          reconstruction_settings, shares_luminaire, spectral_tools, to_frame)
@@ -58,8 +52,7 @@ def define(mi, dr):
             self.intensity = constant_texture(self, PLUGIN, props, "intensity")
             self.scale = mi.Float(number(props, PLUGIN, "scale", 1.0))
             self.filename = props.get("filename", "")
-            self.props = _settings_only(props)
-            self.luminaire = luminaire(self.filename, self.props, reconstruction_settings(props, PLUGIN)) \
+            self.luminaire = luminaire(self.filename, props, reconstruction_settings(props, PLUGIN)) \
                 if self.filename else None
             self.raw_intensity = bool(props.get("raw_intensity", False))
             self.color_norm = color_norm(mi, dr, self, intensity_key(props))

@@ -30,14 +30,21 @@ def _looks_like_ldt(path, raw):
     return not (head.startswith(b"IES") or b"TILT=" in raw[:20000].upper())
 
 
-def load(path, tilt_deg=0.0):
-    """Read an IES (.ies) or EULUMDAT (.ldt) file; the format is chosen by extension,
-    else by content. ``tilt_deg`` is the lamp tilt used with an IES TILT table."""
+def read_bytes(path):
+    """A file's bytes, or a PhotometryError naming it."""
     try:
         with open(path, "rb") as f:
-            raw = f.read()
+            return f.read()
     except OSError as e:
         raise PhotometryError(f"cannot read file: {e.strerror}", path) from None
+
+
+def load(path, tilt_deg=0.0, raw=None):
+    """Read an IES (.ies) or EULUMDAT (.ldt) file; the format is chosen by extension,
+    else by content. ``tilt_deg`` is the lamp tilt used with an IES TILT table; ``raw``, the
+    file's bytes when the caller has read them already."""
+    if raw is None:
+        raw = read_bytes(path)
     if _looks_like_ldt(path, raw):
         return read_ldt(path, raw, tilt_deg)
     return read_ies(path, raw, tilt_deg)

@@ -117,17 +117,21 @@ def store(solid, entry):
         return None
 
 
-def reconstruct(path, tilt_deg=0.0, **settings):
-    """``(model, solid, hit)``: the file's model and its reconstructed solid, from the cache
+def solid(model, raw, tilt_deg, settings):
+    """``(solid, hit)``: the reconstructed solid of a model read from ``raw``, from the cache
     when an entry exists (hit), else fitted and stored."""
-    from . import load as load_file
-    with open(path, "rb") as f:
-        raw = f.read()
-    model = load_file(path, tilt_deg=tilt_deg)
     entry = key(raw, tilt_deg, settings)
-    solid = load(model, entry)
-    if solid is not None:
-        return model, solid, True
-    solid = model.reconstruct(**settings)
-    store(solid, entry)
-    return model, solid, False
+    cached = load(model, entry)
+    if cached is not None:
+        return cached, True
+    fitted = model.reconstruct(**settings)
+    store(fitted, entry)
+    return fitted, False
+
+
+def reconstruct(path, tilt_deg=0.0, **settings):
+    """``(model, solid, hit)``: the file's model and its reconstructed solid (see ``solid``)."""
+    from . import load as load_file, read_bytes
+    raw = read_bytes(path)
+    model = load_file(path, tilt_deg=tilt_deg, raw=raw)
+    return (model, *solid(model, raw, tilt_deg, settings))

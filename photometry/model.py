@@ -253,20 +253,15 @@ class Photometry:
         bilateral_0_180, bilateral_90_270 or none; Types A/B: lateral_vertical, lateral,
         vertical or none. It always includes the declared symmetry."""
         tol = rel_tol * max(self.max_candela, 1e-300)
-        if self.photometric_type == "C":
-            if self.full_azimuth and np.all(np.abs(self.candela - self.candela[:1]) <= tol):
-                return "rotational"
-            mirrors = {"bilateral_0_180": 1, "bilateral_90_270": 0}
-            held = {name for name, axis in mirrors.items()
-                    if self.symmetry in (name, "quadrant") or self._mirror_holds(axis, tol)}
-            if len(held) == 2:
-                return "quadrant"
-            return held.pop() if held else "none"
-        mirrors = {"lateral": 2, "vertical": 1}
+        if self.photometric_type == "C" and self.full_azimuth and np.all(np.abs(self.candela - self.candela[:1]) <= tol):
+            return "rotational"
+        # The two mirror planes of each type (canonical axis each negates) and the name of both.
+        mirrors, both = (({"bilateral_0_180": 1, "bilateral_90_270": 0}, "quadrant") if self.photometric_type == "C"
+                         else ({"lateral": 2, "vertical": 1}, "lateral_vertical"))
         held = {name for name, axis in mirrors.items()
-                if self.symmetry in (name, "lateral_vertical") or self._mirror_holds(axis, tol)}
+                if self.symmetry in (name, both) or self._mirror_holds(axis, tol)}
         if len(held) == 2:
-            return "lateral_vertical"
+            return both
         return held.pop() if held else "none"
 
     # -- reconstruction ---------------------------------------------------
