@@ -54,10 +54,7 @@ def define(mi, dr):
     from .subdivision import PlanarSource, disk_coverage, projected_solid_angle
 
     def check(settings):
-        PlanarSource.check_settings(settings["threshold_sr"], settings["max_depth"], settings["point_ratio"])
-        if not 0 <= settings["occlusion_depth"] <= 6:
-            raise photometry.PhotometryError(f"{PLUGIN}: parameter 'occlusion_depth' must be in 0..6, "
-                                             f"got {settings['occlusion_depth']}")
+        """What the single parameters' checks cannot see: the walk keeps its path as bits."""
         if settings["max_depth"] + 2 * settings["occlusion_depth"] > 31:
             raise photometry.PhotometryError(f"{PLUGIN}: parameters 'subdivision_depth' + 2 'occlusion_depth' must "
                                              "not exceed 31 (one bit a level)")
