@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import PhotometryWarning
 
-VERSION = 3
+VERSION = 4
 
 
 def directory():

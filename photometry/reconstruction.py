@@ -22,11 +22,14 @@ Two ways to find the kernel weights are offered:
   or dips below zero, those directions join the next level's rows. Levels are added
   until the measured directions are within ``tolerance`` × peak and the watch set
   within ``model_tolerance`` (up to 9 levels, finest 0.35°); kernels whose support
-  sees no residual are pruned. Rows weigh relative errors (floor κ·peak, κ = 0.05);
-  a fit that misses a target is redone with κ = 0.25, which spreads the difference
-  between the bilinear model's flux and the zonal flux (up to 3.6 % on coarse real
-  grids) instead of taking it from the brightest directions. The published form
-  reaches 1 % of peak at the measured directions on 2 of 9 real files.
+  sees no residual are pruned. Rows weigh relative errors (floor κ·peak, κ = 0.05).
+  The model it follows is the bilinear one flux-reconciled: on coarse grids the
+  bilinear model carries a different flux from the zonal sum the solid must keep (up
+  to 3.6 % on 22.5° steps), and that difference is removed between the measured γ
+  rings (``Fitter.reconcile_flux``) rather than taken by the constraint from the
+  brightest directions; a fit that still misses a target is redone with κ = 0.25,
+  then 1. The published form reaches 1 % of peak at the measured directions on 2 of
+  9 real files.
 
 The symmetry used is the one the data has (``Photometry.detected_symmetry``), not
 only the one the file declares: identical planes written as 0/360 are rotational.
@@ -269,18 +272,70 @@ class Fitter:
         self.nodes, self.node_values = u[first[order]], mean[order]
 
     def bilinear_flux(self, n_theta=360, n_phi=720):
-        """Flux of the bilinear model itself (midpoint rule in cos θ and φ over its range)."""
+        """Flux of the followed model (``sample``; midpoint rule in cos θ and φ over its range)."""
         from .solid import _covered_quadrature
         u, w = _covered_quadrature(self.model, n_theta, n_phi)
-        return float(self.model.evaluate(u).sum() * w)
+        return float(self.sample(u @ self.model.frame).sum() * w)
 
-    def sample(self, u):
+    def bilinear(self, u):
         """Bilinear pre-interpolation of the measured grid at canonical unit vectors."""
         theta, phi = sphere.angles(u)
         phi_deg = np.degrees(phi)
         if self.model.full_azimuth:
             phi_deg = np.mod(phi_deg, 360.0)
         return self.model.sample_canonical(np.degrees(theta), phi_deg)
+
+    def sample(self, u):
+        """The model the kernels follow: the bilinear pre-interpolation, flux-reconciled
+        (``reconcile_flux``) when that has been asked for."""
+        f = self.bilinear(u)
+        if self.flux_correction:
+            f = f - self.flux_correction * self._bubble(u) * self._share(f)
+        return f
+
+    flux_correction = 0.0
+    SHARE_FLOOR = 0.1
+
+    def _bubble(self, u):
+        """4s(1 − s) of the position s ∈ [0, 1] of θ between the measured γ (or V) rings around
+        it: zero on every measured ring (so at every measured direction), one halfway."""
+        theta = np.degrees(sphere.angles(u)[0])
+        t = self.model.theta_deg
+        if len(t) < 2:
+            return np.zeros(len(theta))
+        i = np.clip(np.searchsorted(t, theta, side="right") - 1, 0, len(t) - 2)
+        s = np.clip((theta - t[i]) / (t[i + 1] - t[i]), 0.0, 1.0)
+        return 4.0 * s * (1.0 - s)
+
+    def _share(self, f):
+        """How much of the correction a direction of bilinear value f takes: about f in dark
+        zones (a zero stays zero, nothing goes negative), about the peak where it is bright (the
+        difference is spread evenly in candela, which keeps the largest deviation least)."""
+        return f * self.peak / (np.maximum(f, 0.0) + self.SHARE_FLOOR * self.peak)
+
+    def reconcile_flux(self, n_theta=360, n_phi=720):
+        """Make the followed model carry the zonal flux. On coarse grids the bilinear model's
+        flux differs from the zonal sum the solid must keep (quadrature error, up to 3.6 %
+        on 22.5° steps); fitting the kernels to the bilinear model under a flux constraint
+        takes the whole difference from the brightest directions. Instead the difference is
+        removed (or added) between the measured rings, in proportion to ``_bubble`` ×
+        ``_share``, so the measured directions stay exact and the deviation from the
+        bilinear model is spread as thin as it can be. Returns the largest deviation it
+        makes, as a fraction of the peak."""
+        from .solid import _covered_quadrature
+        self.flux_correction = 0.0
+        if self.peak <= 0 or self.flux_target <= 0:
+            return 0.0
+        u, w = _covered_quadrature(self.model, n_theta, n_phi)
+        u = u @ self.model.frame
+        f = self.bilinear(u)
+        shape = self._bubble(u) * self._share(f)
+        removable = float(shape.sum() * w)
+        gap = float(f.sum() * w) - self.flux_target
+        if removable <= 0 or abs(gap) <= 1e-6 * self.flux_target:
+            return 0.0
+        self.flux_correction = gap / removable
+        return abs(self.flux_correction) * float(shape.max()) / self.peak
 
     def watch_lattice(self, spacing):
         """Lattice directions in the domain with the full-sphere solid angle each stands for
@@ -381,7 +436,8 @@ def _thin(points, spacing):
 PRE_DENSITY = 2.0 * math.sqrt(2.0)
 
 
-def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tolerance=0.015, **options):
+def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tolerance=0.015, reconcile=True,
+            **options):
     """The least-squares hierarchy (see ``_fit_lsq_once``). Without a given ``relative_floor``
     κ, rows weigh relative errors (κ = 0.05, which keeps dark zones dark); when that fit misses
     a target (measured directions within ``tolerance``, the bilinear model within
@@ -389,9 +445,12 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tol
     model carries more flux than the zonal sum the fit must keep (refits are tried only where
     the two differ by more than 0.25 %), it is refitted with the difference spread wider
     (κ = 0.25, then 1) and the best fit is kept."""
+    reconciled = fitter.reconcile_flux() if reconcile else 0.0
     if relative_floor is not None:
-        return _fit_lsq_once(fitter, levels, tolerance, relative_floor=relative_floor,
-                             model_tolerance=model_tolerance, **options)
+        out = _fit_lsq_once(fitter, levels, tolerance, relative_floor=relative_floor,
+                            model_tolerance=model_tolerance, **options)
+        _note_reconciliation(out, fitter, reconciled)
+        return out
     best = None
     gap = abs(fitter.bilinear_flux() / fitter.flux_target - 1.0) if fitter.flux_target > 0 else 0.0
     # Wider weights help only where the bilinear model and the zonal sum disagree on the flux.
@@ -406,12 +465,19 @@ def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tol
         if score <= 1.0:
             break
     out = best[1]
+    _note_reconciliation(out, fitter, reconciled)
     dips = out[-1].stats.get("flux_excess", 0.0) if out else 0.0
     if dips > 0.005:
         warnings.warn(f"{fitter.model.path}: the reconstructed solid carries {100 * dips:.2f} % more flux than the "
                       "zonal sum (negative dips of the kernel sum clamped at zero could not be compensated "
                       "without moving the measured directions)", PhotometryWarning)
     return out
+
+
+def _note_reconciliation(levels, fitter, deviation):
+    if levels:
+        levels[-1].stats["flux_reconciliation"] = {"correction": fitter.flux_correction,
+                                                   "max_deviation": deviation}
 
 
 def _miss(levels, fitter, tolerance, model_tolerance, flux_tolerance=0.004):

@@ -39,10 +39,6 @@ def rotational_spread(solid):
     return float(np.max(v.max(axis=1) - v.min(axis=1)))
 
 
-# The one corpus file past 2 %: a 22.5° × 45° format example (100 000 cd at nadir, halved 22.5°
-# away) whose bilinear model carries 3.6 % more flux than its zonal sum and has a steep cone at
-# the pole; keeping the zonal flux moves the solid off the model by up to 3.6 % of the peak.
-MODEL_DEVIATION_EXCEPTIONS = {"lidrs__iesna2002_example_typec.ies": 0.04}
 
 
 def check(solid, info, max_deviation=0.02):
@@ -98,7 +94,7 @@ def test_near_symmetric_data_is_not_declared_symmetric(tmp_path):
 @pytest.mark.parametrize("name", real_files())
 def test_real_file_meets_every_promise(name):
     solid, info = solid_and_info(real_path(name))
-    check(solid, info, MODEL_DEVIATION_EXCEPTIONS.get(name, 0.02))
+    check(solid, info)
 
 
 @needs_real
