@@ -284,6 +284,9 @@ def _illuminance(args):
         values[row:row + rows_per_batch] = lux.compute(mi, dr, scene, integrator, block, normal).reshape(-1, n)
         print(f"\rilluminance: {min(row + rows_per_batch, m)}/{m} rows", end="", file=sys.stderr, flush=True)
     print(file=sys.stderr)
+    if args.clearance > 0:
+        keep = lux.clear_of_obstacles(mi, dr, scene, points, axis, args.clearance).reshape(values.shape)
+        values[~keep] = np.nan
     lux.write_csv(args.output, points, values)
     s = lux.summary(values)
     print(f"{n}x{m} points on {args.plane} in {time.perf_counter() - start:.2f} s -> {args.output}: "
@@ -305,6 +308,9 @@ def _illuminance_parser(sub):
     p.add_argument("--normal", help="receiver normal (default: the plane's +axis)")
     p.add_argument("-o", "--output", default="lux.csv", help="CSV of x, y, z, lux")
     p.add_argument("--png", help="false-colour isolux map with a legend")
+    p.add_argument("--clearance", type=float, default=0.0,
+                   help="leave out points within this distance (m) of an obstacle along the plane "
+                        "(furniture, partitions): their lux is written as nan and not counted")
     p.add_argument("--threshold-sr", type=float, default=0.005)
     p.add_argument("--occlusion-depth", type=int, default=5)
     p.add_argument("--variant", default="llvm_ad_rgb")
@@ -312,7 +318,160 @@ def _illuminance_parser(sub):
     p.set_defaults(run=_illuminance)
 
 
-_EXTRA = [_render_parser, _compare_parser, _plot_parser, _illuminance_parser]
+def _parse_bounds(text):
+    """``scale=0:1,aim=-20:20,position=-0.3:0.3`` → {kind: (lo, hi)}."""
+    out = {}
+    for item in filter(None, (text or "").replace(" ", "").split(",")):
+        try:
+            kind, rng = item.split("=")
+            lo, hi = (float(v) for v in rng.split(":"))
+        except ValueError:
+            raise InputError(f"--bounds expects KIND=LO:HI[,...] such as scale=0.2:1,aim=-20:20, got {item!r}") from None
+        out[kind] = (lo, hi)
+    return out
+
+
+def _design(args):
+    import json
+    import os
+    import time
+    import mitsuba as mi
+    mi.set_variant(args.variant)
+    import drjit as dr
+    import emitters
+    from . import design, illuminance as lux
+    emitters.register()
+    axis, offset = lux.parse_plane(args.plane)
+    n, m = lux.parse_grid(args.grid)
+    cn, cm = lux.parse_grid(args.check_grid) if args.check_grid else (2 * n, 2 * m)
+    try:
+        extent = [float(v) for v in args.extent.split(",")]
+        assert len(extent) == 4 and extent[0] < extent[1] and extent[2] < extent[3]
+    except (ValueError, AssertionError):
+        raise InputError(f"--extent expects A0,A1,B0,B1 with A0 < A1 and B0 < B1, got {args.extent!r}") from None
+    vary = tuple(v for v in args.vary.replace(" ", "").split(",") if v)
+    bounds = _parse_bounds(args.bounds)
+    for kind in bounds:
+        if kind not in design.KINDS:
+            raise InputError(f"--bounds: unknown parameter kind {kind!r} (expected {', '.join(design.KINDS)})")
+    if args.iterations < 1:
+        raise InputError("--iterations must be at least 1")
+    requirement = design.Requirement(args.target_mean, args.min_uniformity)
+    normal = [0.0, 0.0, 0.0]
+    normal[axis] = 1.0
+    defines = _defines(args.define)
+    input_file(args.scene, "a Mitsuba scene XML file")
+    with open(args.scene, encoding="utf-8", errors="replace") as f:
+        if '<default name="mode"' in f.read():
+            defines.setdefault("mode", "kernel")      # exact gradients (a baked table's are piecewise)
+    scene = _load_scene(mi, args.scene, defines)
+
+    def receivers(n, m):
+        pts, a, b, others = lux.grid_points(axis, offset, extent, n, m)
+        keep = lux.clear_of_obstacles(mi, dr, scene, pts, axis, args.clearance).reshape(pts.shape[:2])
+        return pts, keep, a, b, others
+    pts, keep, _, _, _ = receivers(n, m)
+    fine, fine_keep, a, b, others = receivers(cn, cm)
+    if not keep.any():
+        raise InputError(f"{args.scene}: no receiver point of the grid is clear of obstacles (--clearance)")
+    problem = design.Problem(mi, dr, scene, pts[keep], normal, vary=vary, group=args.group, bounds=bounds,
+                             requirement=requirement, start={"scale": args.start_dimming})
+
+    def bar(label):
+        def show(k, total, d):
+            print(f"\r{label}: {k}/{total}  flux {d.flux:9.0f} lm  mean {d.mean:8.2f} lx  U0 {d.uniformity:.3f}"
+                  f"{'  ok' if d.feasible else ''}   ", end="", file=sys.stderr, flush=True)
+        return show
+    fine_pts = fine[fine_keep]
+    result = design.optimise(problem, iterations=args.iterations, progress=bar("design"), check=fine_pts)
+    print(file=sys.stderr)
+    results = [result]
+    if args.baseline:
+        problem.evaluations = 0
+        base = design.grid_search(problem, result.evaluations, progress=bar("baseline"))
+        print(file=sys.stderr)
+        problem.settle(base.best, fine_pts)
+        results.append(base)
+    os.makedirs(args.out_dir, exist_ok=True)
+    stem = os.path.splitext(os.path.basename(args.scene))[0]
+    names = "xyz"
+    labels = (f"{names[others[0]]} (m)", f"{names[others[1]]} (m)")
+
+    def field(d):
+        values = np.full(fine.shape[:2], np.nan)
+        values[fine_keep] = problem.field(d, fine_pts)
+        return values
+    report = {"scene": args.scene, "plane": args.plane, "extent": extent, "grid": [n, m], "check_grid": [cn, cm],
+              "receivers": int(keep.sum()), "check_receivers": int(fine_keep.sum()), "vary": list(vary),
+              "variables": len(problem.variables), "luminaires": len(problem.fixtures),
+              "group": args.group, "target_mean_lux": requirement.mean_lux,
+              "min_uniformity": requirement.min_uniformity, "rated_flux_lm": problem.rated, "results": {}}
+    before = field(result.start)
+    result.start.checked = problem.requirement.report(before[fine_keep])
+    lux.isolux_png(os.path.join(args.out_dir, "before.png"), a, b, before, labels=labels,
+                   title=f"{stem}: before ({result.start.flux:.0f} lm)")
+    for res in results:
+        d = res.best
+        mean, u0 = d.checked
+        report["results"][res.method] = {
+            "feasible": bool(res.feasible and u0 >= requirement.min_uniformity), "flux_lm": d.flux,
+            "mean_lux": mean, "uniformity": u0, "evaluations": res.evaluations, "seconds": res.seconds}
+    d = result.best
+    after = field(d)
+    lux.isolux_png(os.path.join(args.out_dir, "after.png"), a, b, after, labels=labels,
+                   title=f"{stem}: designed ({d.flux:.0f} lm)")
+    problem.apply(d)
+    scene_out = os.path.join(args.out_dir, f"{stem}_designed.xml")
+    design.write_scene(mi, problem, d, args.scene, scene_out,
+                       note=f"photometric design: {d.flux:.0f} lm, mean {d.checked[0]:.1f} lx, U0 {d.checked[1]:.3f}")
+    design.write_parameters(problem, d, os.path.join(args.out_dir, "parameters.csv"))
+    design.convergence_png(results, os.path.join(args.out_dir, "convergence.png"), requirement)
+    with open(os.path.join(args.out_dir, "report.json"), "w") as f:
+        json.dump(report, f, indent=1)
+    ok = report["results"]["gradient"]["feasible"]
+    print(f"{'method':10s} {'flux (lm)':>10s} {'mean (lx)':>10s} {'U0':>6s} {'evals':>6s} {'time (s)':>9s}  met")
+    s = result.start
+    print(f"{'start':10s} {s.flux:10.0f} {s.checked[0]:10.2f} {s.checked[1]:6.3f} {'':>6s} {'':>9s}  "
+          f"{'yes' if s.checked[1] >= requirement.min_uniformity and s.feasible else 'no'}")
+    for name, r in report["results"].items():
+        print(f"{name:10s} {r['flux_lm']:10.0f} {r['mean_lux']:10.2f} {r['uniformity']:6.3f} {r['evaluations']:6d} "
+              f"{r['seconds']:9.2f}  {'yes' if r['feasible'] else 'no'}")
+    if not ok:
+        print(f"infeasible: no design within the bounds met mean >= {requirement.mean_lux:g} lx and "
+              f"U0 >= {requirement.min_uniformity:g}; the best compromise is written", file=sys.stderr)
+    print(f"-> {scene_out}, parameters.csv, before.png, after.png, convergence.png, report.json in {args.out_dir}")
+    return 0 if ok else 3
+
+
+def _design_parser(sub):
+    p = sub.add_parser("design", help="optimise dimming, aim and placement of a scene's photometric luminaires "
+                                      "against a mean-illuminance and uniformity target (Dr.Jit gradients)")
+    p.add_argument("scene")
+    p.add_argument("--plane", default="z=0.8", help="work plane AXIS=OFFSET (default z=0.8)")
+    p.add_argument("--extent", required=True, help="A0,A1,B0,B1: the grid's range on the plane's two axes (m)")
+    p.add_argument("--grid", default="44x28", help="NxM receiver points the optimisation sees")
+    p.add_argument("--check-grid", help="NxM points of the finer grid each result is checked on (default 2x)")
+    p.add_argument("--clearance", type=float, default=0.0,
+                   help="leave out points within this distance (m) of an obstacle along the plane")
+    p.add_argument("--target-mean", type=float, default=500.0, help="mean illuminance to reach (lx)")
+    p.add_argument("--min-uniformity", type=float, default=0.6, help="U0 = Emin/Emean to reach")
+    p.add_argument("--vary", default="scale", help="comma list of scale, aim, position")
+    p.add_argument("--group", default="luminaire", choices=["luminaire", "file", "all"],
+                   help="one set of variables per luminaire, per file, or for all")
+    p.add_argument("--bounds", default="", help="KIND=LO:HI,...: dimming (fraction of the scene's scale), "
+                                                "aim (deg about the luminaire's X and Y), position (m in x and y); "
+                                                "defaults scale=0:1, aim=-30:30, position=-0.5:0.5")
+    p.add_argument("--start-dimming", type=float, default=1.0, help="every luminaire's dimming at the start")
+    p.add_argument("--iterations", type=int, default=100)
+    p.add_argument("--baseline", action="store_true",
+                   help="also run the grid/compass search with as many illuminance evaluations")
+    p.add_argument("-o", "--out-dir", default="out/design")
+    p.add_argument("--variant", default="llvm_ad_rgb")
+    p.add_argument("-D", dest="define", action="append", metavar="KEY=VALUE", help="scene parameter")
+    p.set_defaults(run=_design)
+
+
+_EXTRA = [_render_parser, _compare_parser, _plot_parser, _illuminance_parser, _design_parser]
 
 
 def main(argv=None):

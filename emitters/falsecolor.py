@@ -109,8 +109,7 @@ def pixel_illuminance(mi, scene, integrator, sensor=None):
     n = dr.select(dr.dot(n, ray.d) > 0, -n, n)
     si.n = n
     si.sh_frame = mi.Frame3f(n)
-    value = np.array(integrator.illuminance(scene, si, si.is_valid()), dtype=np.float64)
-    value = value.reshape(-1, w * h) if value.ndim > 1 else value[None, :]
-    lux = LUMA @ value if value.shape[0] == 3 else value.mean(axis=0)
+    from .illuminance import lux as lux_of
+    lux = np.array(lux_of(mi, dr, scene, integrator, si, active=si.is_valid()), dtype=np.float64)
     lux = np.where(np.array(si.is_valid()), lux, np.nan)
     return lux.reshape(h, w)

@@ -42,20 +42,59 @@ def grid_points(axis, offset, extent, n, m):
     return p, a, b, others
 
 
-def compute(mi, dr, scene, integrator, points, normal):
-    """Lux (luminance of the channels) at (N, 3) points with one normal."""
-    import drjit as dr
-    count = len(points)
-    si = dr.zeros(mi.SurfaceInteraction3f, count)
+def clear_of_obstacles(mi, dr, scene, points, axis, clearance, directions=8):
+    """Mask of the receiver points with no scene surface within ``clearance`` metres along the
+    plane (rays in ``directions`` in-plane directions): calculation points inside furniture or
+    against a partition are not part of the calculation area, as lighting tools exclude them."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    keep = np.ones(len(points), dtype=bool)
+    if clearance <= 0 or not len(points):
+        return keep
+    others = [i for i in range(3) if i != axis]
+    for k in range(directions):
+        a = 2.0 * np.pi * k / directions
+        d = np.zeros(3)
+        d[others[0]], d[others[1]] = np.cos(a), np.sin(a)
+        o = mi.Point3f(*[points[:, i].astype(np.float32) for i in range(3)])
+        ray = mi.Ray3f(o, mi.Vector3f(*[float(c) for c in d]))
+        ray.maxt = float(clearance)
+        keep &= ~np.array(scene.ray_test(ray), dtype=bool)
+    return keep
+
+
+def receivers(mi, dr, points, normal):
+    """Surface interactions at (N, 3) points with one normal, for ``lux``."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    si = dr.zeros(mi.SurfaceInteraction3f, len(points))
     si.p = mi.Point3f(*[points[:, i].astype(np.float32) for i in range(3)])
     si.n = mi.Normal3f(*[float(c) for c in normal])
     si.sh_frame = mi.Frame3f(si.n)
-    si.wavelengths = dr.zeros(type(si.wavelengths), count)
-    value = np.array(integrator.illuminance(scene, si), dtype=np.float64)
-    value = value.reshape(-1, count) if value.ndim > 1 else value[None, :]
-    if value.shape[0] == 3:
-        return LUMA @ value
-    return value.mean(axis=0)
+    si.wavelengths = dr.zeros(type(si.wavelengths), len(points))
+    return si
+
+
+def lux(mi, dr, scene, integrator, si, spectral_samples=16, active=True):
+    """Illuminance (lux, Dr.Jit, differentiable) at receivers ``si``: the luminance of the RGB
+    channels, or, in spectral variants, Y of the spectrum over ``spectral_samples`` stratified,
+    fixed wavelength sets (Mitsuba's RGB-importance wavelength sampling: deterministic, within
+    0.5 % of the RGB variant's lux at 16 sets)."""
+    if not mi.is_spectral:
+        value = integrator.illuminance(scene, si, active)
+        if mi.is_monochromatic:
+            return value[0]
+        return value[0] * float(LUMA[0]) + value[1] * float(LUMA[1]) + value[2] * float(LUMA[2])
+    from .common import spectral_tools
+    shifted = spectral_tools(mi, dr)
+    total = mi.Float(0.0)
+    for k in range(spectral_samples):
+        si.wavelengths, weight = mi.sample_rgb_spectrum(shifted(mi.Float((k + 0.5) / spectral_samples)))
+        total += mi.spectrum_to_xyz(integrator.illuminance(scene, si, active) * weight, si.wavelengths)[1]
+    return total / spectral_samples
+
+
+def compute(mi, dr, scene, integrator, points, normal):
+    """Lux at (N, 3) points with one normal (numpy)."""
+    return np.array(lux(mi, dr, scene, integrator, receivers(mi, dr, points, normal)), dtype=np.float64)
 
 
 def write_csv(path, points, lux):
@@ -68,7 +107,11 @@ def write_csv(path, points, lux):
 
 
 def summary(lux):
+    """min, mean, max and U₀ = min/mean of the points that count (NaN: excluded)."""
     e = np.asarray(lux, dtype=np.float64)
+    e = e[np.isfinite(e)]
+    if not e.size:
+        return {"min": 0.0, "mean": 0.0, "max": 0.0, "uniformity": 0.0}
     mean = float(e.mean())
     return {"min": float(e.min()), "mean": mean, "max": float(e.max()),
             "uniformity": float(e.min() / mean) if mean > 0 else 0.0}
@@ -82,6 +125,7 @@ def isolux_png(path, a, b, lux, labels=("x (m)", "y (m)"), title="", levels=10):
     s = summary(lux)
     fig, ax = plt.subplots(figsize=(6.4, 5.2))
     top = max(s["max"], 1e-12)
+    lux = np.ma.masked_invalid(lux)
     filled = ax.contourf(a, b, lux, levels=np.linspace(0, top, 4 * levels + 1), cmap="inferno")
     lines = ax.contour(a, b, lux, levels=np.linspace(0, top, levels + 1)[1:-1], colors="white", linewidths=0.6)
     ax.clabel(lines, fmt="%.0f", fontsize=7)

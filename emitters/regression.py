@@ -9,6 +9,10 @@ import numpy as np
 
 from .common import LUMA  # noqa: E402  (one definition of the luminance weights)
 BLOCK = 8
+# The lighting-design scenes (48 and 20 luminaires) are checked by their illuminance, which is
+# deterministic (tests/test_design.py), not by images: under Mitsuba's uniform choice among so
+# many lights their Lambertian versions stay 1.7-2.6 % noisy in the mean even at 4096 spp.
+DESIGN_SCENES = ("office_lambert.xml", "office_photometric.xml", "street_lambert.xml", "street_photometric.xml")
 
 
 def luminance(img):

@@ -196,11 +196,11 @@ class Solid:
             cell = a * b["n_phi"] + c
             start = dr.gather(UInt32, b["offsets"], cell, covered)
             end = dr.gather(UInt32, b["offsets"], cell + 1, covered)
-            total = self._sum_cell(dr, Float, UInt32, b, f, start, end, total)
+            total = total + self._sum_cell(dr, Float, UInt32, b, f, start, end)
         return dr.select(covered, dr.maximum(total, 0.0), 0.0)
 
     @staticmethod
-    def _sum_cell(dr, Float, UInt32, b, f, start, end, total):
+    def _sum_cell(dr, Float, UInt32, b, f, start, end):
         fx, fy, fz = f
         inv = b["inv_2omp"]
 
@@ -216,8 +216,10 @@ class Solid:
             s = dr.maximum(s, 0.0)
             return i + 1, dr.fma(dr.gather(Float, b["w"], e), s * s, acc)
 
-        _, total = dr.while_loop(state=(UInt32(start), Float(total)), cond=cond, body=body,
-                                 labels=("i", "acc"))
+        # A sum of independent terms: -1 is Dr.Jit's sum-style path for reverse-mode derivatives
+        # (gradients with respect to the direction, i.e. a luminaire's aim, in kernel mode).
+        _, total = dr.while_loop(state=(UInt32(start), Float(0.0)), cond=cond, body=body,
+                                 labels=("i", "acc"), max_iterations=-1)
         return total
 
     # -- baking --------------------------------------------------------------

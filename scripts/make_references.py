@@ -45,7 +45,8 @@ def main():
     from emitters.regression import statistics
     emitters.register()
     os.makedirs(OUT, exist_ok=True)
-    names = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
+    from emitters.regression import DESIGN_SCENES
+    names = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml") and f not in DESIGN_SCENES)
     table = {}
     if args.only:
         with open(os.path.join(OUT, "tolerances.json")) as f:

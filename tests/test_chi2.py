@@ -120,7 +120,9 @@ def test_point_sample_ray_follows_the_intensity():
     def pdf(d):
         return solid.evaluate(mi.Vector3f(d)) / flux
 
-    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_dim=2, sample_count=1_000_000, res=101, ires=8)
+    # ires 16: past the wall-washer's 95° cut-off the kernel sum leaves slivers below 0.01 % of the
+    # peak, narrower than a cell; 8 × 8 pdf nodes per cell can miss one while samples land in it.
+    test = ChiSquareTest(SphericalDomain(), sample, pdf, sample_dim=2, sample_count=1_000_000, res=101, ires=16)
     ok = test.run(significance_level=0.01)
     assert ok, f"p = {test.p_value:.3g}\n{test.messages}"
     assert np.isfinite(test.p_value)

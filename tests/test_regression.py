@@ -11,12 +11,12 @@ import pytest
 import emitters
 import mitsuba as mi
 from conftest import SCENES
-from emitters.regression import statistics
+from emitters.regression import DESIGN_SCENES, statistics
 
 REFS = os.path.join(os.path.dirname(__file__), "references")
 with open(os.path.join(REFS, "tolerances.json")) as _f:
     TOLERANCES = json.load(_f)
-NAMES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
+NAMES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml") and f not in DESIGN_SCENES)
 
 
 @pytest.fixture(autouse=True)

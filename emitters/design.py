@@ -1,0 +1,548 @@
+"""Inverse lighting design: dimming, aiming and placement of a scene's photometric luminaires
+optimised against an illuminance requirement with Dr.Jit gradients.
+
+The illuminance on a grid of receivers comes from ``photometric_direct.illuminance``, which is
+deterministic and differentiable with respect to every luminaire's ``scale`` and ``to_world``
+(``photometric_point``). A design variable lives in [0, 1] and maps linearly onto its bounds:
+
+* ``scale``: dimming d ∈ [lo, hi] (default [0, 1]) of the scene's rated output, scale = d·scale₀;
+* ``aim``: two tilts (degrees, default ±30) about the luminaire's own X (C = 0°) and Y axes;
+* ``position``: shifts (m, default ±0.5) along world x and y, the mounting height kept.
+
+Variables belong to one luminaire or to a group (``group="file"``: all luminaires of a file
+share them; ``"all"``: one set for the scene). The default objective (``Requirement``) is the
+lighting designer's: the least total flux with mean illuminance Ē ≥ target and uniformity
+U₀ = E_min/Ē ≥ u, as a smooth penalty (a power mean stands in for the minimum). Any
+differentiable function of (E, flux) can replace it. ``optimise`` runs projected Adam;
+``grid_search`` is the derivative-free baseline (a full grid when the budget allows, else a
+compass search) under the same budget of illuminance evaluations. Both keep the best design
+seen, ranked the same way: a feasible one by its flux after the common rescaling that puts Ē
+on target (E is linear in dimming), an infeasible one by how far it misses.
+"""
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+KINDS = ("scale", "aim", "position")
+DEFAULT_BOUNDS = {"scale": (0.0, 1.0), "aim": (-30.0, 30.0), "position": (-0.5, 0.5)}
+GROUPS = ("luminaire", "file", "all")
+
+
+@dataclass
+class Fixture:
+    """One photometric point luminaire of the scene, as loaded."""
+    name: str               # its traverse prefix (the emitter's id)
+    file: str
+    lumens: float           # at the scene's scale: the rated output
+    scale0: float
+    pose0: np.ndarray       # to_world, 4 × 4
+
+
+@dataclass
+class Variable:
+    kind: str               # "scale", "aim_x", "aim_y", "shift_x", "shift_y"
+    group: str
+    lo: float
+    hi: float
+    members: list = field(default_factory=list)      # fixture indices
+
+    def value(self, u):
+        return self.lo + (self.hi - self.lo) * u
+
+
+def fixtures_of(mi, scene):
+    """The scene's ``photometric_point`` luminaires with a file, with their traverse names."""
+    params = mi.traverse(scene)
+    by_node = {}
+    for key in params.keys():
+        if key.endswith(".to_world"):
+            node = params.properties[key][2]
+            by_node[id(node)] = key[: -len(".to_world")]
+    out = []
+    for em in scene.emitters():
+        if getattr(em, "walk_kind", None) != "point" or getattr(em, "luminaire", None) is None:
+            continue
+        name = by_node.get(id(em)) or em.id()
+        lm = float(em.luminaire.solid.model.flux())
+        scale0 = float(np.array(em.scale).ravel()[0])
+        pose = np.array(params[name + ".to_world"].matrix, dtype=np.float64).reshape(4, 4)
+        out.append(Fixture(name, em.filename, lm * scale0, scale0, pose))
+    return out, params
+
+
+def variables_of(fixtures, vary=("scale",), group="luminaire", bounds=None):
+    """Design variables for the kinds in ``vary``, one set per luminaire or per group."""
+    bounds = {**DEFAULT_BOUNDS, **(bounds or {})}
+    for kind in vary:
+        if kind not in KINDS:
+            raise ValueError(f"--vary: unknown parameter kind {kind!r} (expected {', '.join(KINDS)})")
+    if group not in GROUPS:
+        raise ValueError(f"--group: unknown grouping {group!r} (expected {', '.join(GROUPS)})")
+    for kind, (lo, hi) in bounds.items():
+        if not lo <= hi:
+            raise ValueError(f"--bounds {kind}: the lower bound {lo} is above the upper {hi}")
+    if bounds["scale"][0] < 0:
+        raise ValueError("--bounds scale: dimming cannot go below 0")
+    keys = {"luminaire": lambda f: f.name, "file": lambda f: f.file, "all": lambda f: "all"}[group]
+    groups = {}
+    for i, f in enumerate(fixtures):
+        groups.setdefault(keys(f), []).append(i)
+    sub = {"scale": ("scale",), "aim": ("aim_x", "aim_y"), "position": ("shift_x", "shift_y")}
+    out = []
+    for name, members in groups.items():
+        for kind in vary:
+            for k in sub[kind]:
+                out.append(Variable(k, name, *bounds[kind], members=list(members)))
+    return out
+
+
+class Context:
+    """What an objective sees besides E and the flux: Dr.Jit, the rated flux, the per-luminaire
+    dimming (Dr.Jit, differentiable), its upper bound, and whether dimming is varied, in which
+    case the design is rescaled onto the mean target after the search (``Problem.design``)."""
+
+    def __init__(self, dr, rated, dimming, dim_hi, rescaled):
+        self.dr, self.rated, self.dimming, self.dim_hi, self.rescaled = dr, rated, dimming, dim_hi, rescaled
+
+
+class Requirement:
+    """Least flux with Ē ≥ ``mean_lux`` and U₀ ≥ ``min_uniformity``, as a smooth objective.
+
+    Where dimming is varied, E is linear in it and the design is rescaled onto Ē = target, so
+    the cost is the flux that rescaling gives, Φ·target/Ē, plus μ Σᵢ (dᵢ·target/Ē − d_max)₊²
+    (no luminaire pushed past its bound); otherwise Φ/Φ_rated + μ (1 − Ē/target)₊². Uniformity
+    is one constraint per receiver, E_k ≥ u·Ē: μ Σ_k (u + margin − E_k/Ē)₊² (``optimise``
+    raises the margin when the result still falls short)."""
+
+    def __init__(self, mean_lux=500.0, min_uniformity=0.6, weight=100.0):
+        self.mean_lux, self.min_uniformity = float(mean_lux), float(min_uniformity)
+        self.weight = float(weight)
+        self.margin = 0.0
+        if not self.mean_lux > 0 or not 0.0 <= self.min_uniformity <= 1.0:
+            raise ValueError("a requirement needs a positive mean illuminance and a uniformity in [0, 1]")
+
+    def __call__(self, E, flux, ctx):
+        dr = ctx.dr
+        mean = dr.maximum(dr.mean(E), 1e-9 * self.mean_lux)
+        gap = dr.maximum(self.min_uniformity + self.margin - E / mean, 0.0)
+        penalty = dr.sum(gap * gap)
+        if ctx.rescaled:
+            k = self.mean_lux / mean
+            cost = flux * k / ctx.rated
+            for d in ctx.dimming:
+                over = dr.maximum(d * k - ctx.dim_hi, 0.0)
+                penalty += over * over
+        else:
+            short = dr.maximum(1.0 - mean / self.mean_lux, 0.0)
+            cost = flux / ctx.rated
+            penalty += short * short
+        return cost + self.weight * penalty
+
+    def report(self, E):
+        E = np.asarray(E, dtype=np.float64)
+        mean = float(E.mean())
+        u0 = float(E.min() / mean) if mean > 0 else 0.0
+        return mean, u0
+
+
+@dataclass
+class Design:
+    """A point of the search: variables (unit), what it gives, and its rank."""
+    u: np.ndarray
+    dimming: np.ndarray     # per fixture, after the rescaling (1 when scale is not varied)
+    tilt: np.ndarray        # (n, 2) degrees
+    shift: np.ndarray       # (n, 2) metres
+    flux: float             # lumens, after the rescaling
+    mean: float
+    uniformity: float
+    feasible: bool
+    score: float
+    evaluation: int = 0
+    checked: tuple = None   # (Ē, U₀) on the check grid, when checked
+
+
+class Problem:
+    """A scene, its luminaires, the design variables and the receivers (points and normal)."""
+
+    def __init__(self, mi, dr, scene, points, normal=(0.0, 0.0, 1.0), vary=("scale",), group="luminaire",
+                 bounds=None, requirement=None, start=None, integrator=None, spectral_samples=8):
+        self.mi, self.dr, self.scene = mi, dr, scene
+        self.fixtures, self.params = fixtures_of(mi, scene)
+        if not self.fixtures:
+            raise ValueError("the scene has no photometric_point luminaire with a file to design")
+        self.variables = variables_of(self.fixtures, vary, group, bounds)
+        if not self.variables:
+            raise ValueError("nothing to vary (--vary)")
+        self.requirement = requirement or Requirement()
+        self.points = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        self.normal = [float(c) for c in normal]
+        self.integrator = integrator or mi.load_dict({"type": "photometric_direct"})
+        self.spectral_samples = int(spectral_samples)
+        self.rated = float(sum(f.lumens for f in self.fixtures))
+        self.evaluations = 0
+        self.history = []
+        self.u0 = self.unit(start or {})
+        self._receivers = self._make_receivers(self.points)
+
+    # -- variables ----------------------------------------------------------------
+    def unit(self, start):
+        """Unit variables of a start: {kind: value} in physical units (dimming, degrees,
+        metres), or the scene as loaded (dimming 1, no tilt, no shift)."""
+        u = np.zeros(len(self.variables))
+        for i, v in enumerate(self.variables):
+            kind = v.kind.split("_")[0] if v.kind != "scale" else "scale"
+            kind = {"aim": "aim", "shift": "position"}.get(kind, kind)
+            value = start.get(kind, 1.0 if v.kind == "scale" else 0.0)
+            u[i] = 0.0 if v.hi == v.lo else (np.clip(value, v.lo, v.hi) - v.lo) / (v.hi - v.lo)
+        return u
+
+    def physical(self, u):
+        """Per-fixture dimming, tilts and shifts of unit variables (numpy)."""
+        n = len(self.fixtures)
+        dim, tilt, shift = np.ones(n), np.zeros((n, 2)), np.zeros((n, 2))
+        for v, x in zip(self.variables, u):
+            value = v.value(float(x))
+            for i in v.members:
+                if v.kind == "scale":
+                    dim[i] = value
+                elif v.kind.startswith("aim"):
+                    tilt[i, v.kind.endswith("y")] = value
+                else:
+                    shift[i, v.kind.endswith("y")] = value
+        return dim, tilt, shift
+
+    def _make_receivers(self, points):
+        from .illuminance import receivers
+        return receivers(self.mi, self.dr, points, self.normal)
+
+    # -- evaluation -----------------------------------------------------------------
+    def _apply(self, x):
+        """Write the fixtures' scale and to_world for Dr.Jit variables x (one per design
+        variable, unit), differentiably; returns the total flux (Dr.Jit)."""
+        mi, dr = self.mi, self.dr
+        n = len(self.fixtures)
+        dim = [mi.Float(1.0)] * n
+        tilt = [[mi.Float(0.0), mi.Float(0.0)] for _ in range(n)]
+        shift = [[mi.Float(0.0), mi.Float(0.0)] for _ in range(n)]
+        varied = set()
+        for j, v in enumerate(self.variables):
+            value = v.lo + (v.hi - v.lo) * dr.gather(mi.Float, x, j)
+            for i in v.members:
+                varied.add(i)
+                if v.kind == "scale":
+                    dim[i] = value
+                elif v.kind.startswith("aim"):
+                    tilt[i][v.kind.endswith("y")] = value
+                else:
+                    shift[i][v.kind.endswith("y")] = value
+        flux = mi.Float(0.0)
+        self._dimming = dim
+        for i, f in enumerate(self.fixtures):
+            flux += dim[i] * f.lumens
+            if i not in varied:
+                continue
+            pose = mi.Transform4f().translate(mi.Vector3f(shift[i][0], shift[i][1], 0.0)) @ \
+                mi.Transform4f(mi.ScalarTransform4f(f.pose0.astype(np.float32))) @ \
+                mi.Transform4f().rotate(mi.Vector3f(1, 0, 0), tilt[i][0]) @ \
+                mi.Transform4f().rotate(mi.Vector3f(0, 1, 0), tilt[i][1])
+            self.params[f.name + ".to_world"] = type(self.params[f.name + ".to_world"])(pose)
+            self.params[f.name + ".scale"] = dim[i] * f.scale0
+        self.params.update()
+        return flux
+
+    def illuminance(self):
+        """Lux at the receivers (Dr.Jit) for the current parameters."""
+        from .illuminance import lux
+        return lux(self.mi, self.dr, self.scene, self.integrator, self._receivers, self.spectral_samples)
+
+    def evaluate(self, u, gradient=False, objective=None):
+        """(E numpy, flux lm, objective value, gradient w.r.t. u or None) at unit variables u."""
+        mi, dr = self.mi, self.dr
+        objective = objective or self.requirement
+        x = mi.Float(np.asarray(u, dtype=np.float32))
+        if gradient:
+            dr.enable_grad(x)
+        flux = self._apply(x)
+        E = self.illuminance()
+        scaled = [v for v in self.variables if v.kind == "scale"]
+        ctx = Context(dr, self.rated, self._dimming, max((v.hi for v in scaled), default=1.0), bool(scaled))
+        value = objective(E, flux, ctx)
+        grad = None
+        if gradient:
+            dr.backward(value)
+            grad = np.array(dr.grad(x), dtype=np.float64)
+        self.evaluations += 1
+        return np.array(dr.detach(E), dtype=np.float64), float(dr.detach(flux)[0]), float(dr.detach(value)[0]), grad
+
+    # -- ranking --------------------------------------------------------------------------
+    def design(self, u, E, rescale=True):
+        """The design of unit variables u given its illuminance E, rescaled (``rescale``) when
+        dimming is varied so that Ē meets the target (E is linear in dimming; U₀ does not change)."""
+        req = self.requirement
+        dim, tilt, shift = self.physical(u)
+        mean, u0 = req.report(E)
+        k = 1.0
+        if rescale and any(v.kind == "scale" for v in self.variables) and mean > 0:
+            hi = max(v.hi for v in self.variables if v.kind == "scale")
+            k = min(req.mean_lux / mean, hi / max(dim.max(), 1e-12))
+        dim_k = dim * k
+        flux = float(sum(d * f.lumens for d, f in zip(dim_k, self.fixtures)))
+        mean_k = mean * k
+        feasible = mean_k >= req.mean_lux * (1 - 1e-6) and u0 >= req.min_uniformity
+        miss = max(0.0, 1.0 - mean_k / req.mean_lux) + max(0.0, req.min_uniformity - u0)
+        score = flux / self.rated if feasible else 10.0 + miss
+        return Design(np.array(u), dim_k, tilt, shift, flux, mean_k, u0, feasible, score, self.evaluations)
+
+    def field(self, design, points=None):
+        """Lux (numpy) of a design at other receivers (a finer grid), the problem's own by default."""
+        if points is None:
+            return self.at(design)
+        keep = self._receivers
+        self._receivers = self._make_receivers(points)
+        try:
+            return self.at(design)
+        finally:
+            self._receivers = keep
+
+    def verify(self, design, points=None):
+        """(Ē, U₀) of a design on other receivers, the problem's own by default."""
+        return self.requirement.report(self.field(design, points))
+
+    def settle(self, design, points=None):
+        """Check a design on ``points`` (a finer grid; the problem's own by default) and, when
+        dimming is varied, rescale it so that Ē there meets the target (within the bounds).
+        Returns and records (Ē, U₀) there."""
+        mean, u0 = self.verify(design, points)
+        scaled = [v for v in self.variables if v.kind == "scale"]
+        if scaled and mean > 0:
+            hi = max(v.hi for v in scaled)
+            k = min(self.requirement.mean_lux / mean, hi / max(design.dimming.max(), 1e-12))
+            design.dimming = design.dimming * k
+            design.flux *= k
+            design.mean = design.mean * k
+            mean *= k
+        design.checked = (mean, u0)
+        return mean, u0
+
+    def at(self, design):
+        """Illuminance (numpy) at the receivers for a design, and the scene left set to it."""
+        u = np.array(design.u, dtype=np.float64)
+        for j, v in enumerate(self.variables):
+            if v.kind == "scale" and v.hi > v.lo:
+                u[j] = (design.dimming[v.members[0]] - v.lo) / (v.hi - v.lo)
+        E, _, _, _ = self.evaluate(np.clip(u, 0.0, 1.0))
+        return E
+
+    def apply(self, design):
+        """Leave the scene set to a design (its rescaled dimming, tilts and shifts)."""
+        self.at(design)
+
+
+@dataclass
+class Result:
+    best: Design
+    start: Design
+    history: list
+    evaluations: int
+    seconds: float
+    method: str
+
+    @property
+    def feasible(self):
+        return self.best.feasible
+
+
+def _progress(callback, k, total, d):
+    if callback:
+        callback(k, total, d)
+
+
+def optimise(problem, objective=None, iterations=100, learning_rate=0.03, progress=None, rounds=3, check=None):
+    """Projected Adam on the unit variables from the problem's start, with a cosine-decaying
+    step, in ``rounds`` passes. With the default objective, after each pass the best design is
+    checked (on ``check``, receiver points of a finer grid, when given; else on the problem's
+    own): if its uniformity falls short of the target, the constraint's margin grows by the
+    shortfall and the search goes on. Returns a ``Result``: the best design that passed its
+    check, or, when none did, the best compromise (``feasible`` False)."""
+    start_time = time.perf_counter()
+    req = problem.requirement if objective is None else None
+    if req is not None:
+        req.margin = 0.0
+    u = problem.u0.copy()
+    E, _, _, _ = problem.evaluate(u)
+    start = problem.design(u, E, rescale=False)
+    best, passed, history = start, None, []
+    per_round = max(1, math.ceil(iterations / rounds))
+    b1, b2, eps = 0.9, 0.999, 1e-8
+    k = 0
+    while k < iterations:
+        m, v = np.zeros_like(u), np.zeros_like(u)
+        n = min(per_round, iterations - k)
+        for step in range(1, n + 1):
+            E, flux, value, g = problem.evaluate(u, gradient=True, objective=objective)
+            d = problem.design(u, E)
+            history.append({"iteration": k, "objective": value, "flux": flux, "mean": d.mean,
+                            "uniformity": d.uniformity, "design_flux": d.flux, "feasible": d.feasible})
+            if d.score < best.score:
+                best = d
+            k += 1
+            _progress(progress, k, iterations, d)
+            m = b1 * m + (1 - b1) * g
+            v = b2 * v + (1 - b2) * g * g
+            lr = learning_rate * (0.1 + 0.45 * (1.0 + math.cos(math.pi * step / n)))
+            u = np.clip(u - lr * (m / (1 - b1 ** step)) / (np.sqrt(v / (1 - b2 ** step)) + eps), 0.0, 1.0)
+        if req is None:
+            continue
+        mean, u0 = problem.settle(best, check)
+        ok = best.feasible and u0 >= req.min_uniformity and mean >= req.mean_lux * (1 - 1e-4)
+        if ok and (passed is None or best.score < passed.score):
+            passed = best
+        if not ok:
+            req.margin += max(req.min_uniformity - u0, 0.0) + 0.002
+            best = start if passed is None else passed
+        u = best.u.copy()
+    if req is not None:
+        req.margin = 0.0
+        if passed is not None:
+            best = passed
+        elif best.feasible:
+            best.feasible = False           # met on the search grid only: a compromise
+    return Result(best, start, history, problem.evaluations, time.perf_counter() - start_time, "gradient")
+
+
+def grid_search(problem, budget, levels=5, progress=None):
+    """The baseline: every combination of ``levels`` values per variable when that fits the
+    budget of illuminance evaluations, else a compass search (each variable in turn moved
+    ± step from the best point, the step halved after a sweep with no gain) from the start."""
+    start_time = time.perf_counter()
+    n = len(problem.variables)
+    E, _, _, _ = problem.evaluate(problem.u0)
+    start = best = problem.design(problem.u0, E, rescale=False)
+    history, count = [], 1
+
+    def visit(u):
+        nonlocal best, count
+        E, flux, _, _ = problem.evaluate(u)
+        count += 1
+        d = problem.design(u, E)
+        history.append({"iteration": count - 1, "flux": flux, "mean": d.mean, "uniformity": d.uniformity,
+                        "design_flux": d.flux, "feasible": d.feasible})
+        if d.score < best.score:
+            best = d
+        _progress(progress, count, budget, d)
+        return d
+    while levels > 1 and levels ** n > budget - 1:
+        levels -= 1
+    if levels >= 2:
+        axes = np.linspace(0.0, 1.0, levels)
+        for idx in np.ndindex(*(levels,) * n):
+            visit(axes[list(idx)])
+    else:
+        step = 0.25
+        while count < budget and step > 1e-3:
+            gained = False
+            for j in range(n):
+                for sign in (1.0, -1.0):
+                    if count >= budget:
+                        break
+                    u = best.u.copy()
+                    u[j] = np.clip(u[j] + sign * step, 0.0, 1.0)
+                    if u[j] == best.u[j]:
+                        continue
+                    before = best.score
+                    visit(u)
+                    gained |= best.score < before
+            if not gained:
+                step /= 2.0
+    return Result(best, start, history, count, time.perf_counter() - start_time, "grid" if levels >= 2 else "compass")
+
+
+# -- what the ``photometric design`` command writes ----------------------------------------------
+def pose_matrix(mi, fixture, tilt, shift):
+    """The to_world (4 × 4, numpy) of a fixture at a tilt (deg about its X, Y) and a shift (m)."""
+    T = mi.ScalarTransform4f
+    t = T().translate([float(shift[0]), float(shift[1]), 0.0]) @ T(fixture.pose0.astype(np.float32)) @ \
+        T().rotate([1, 0, 0], float(tilt[0])) @ T().rotate([0, 1, 0], float(tilt[1]))
+    return np.array(t.matrix, dtype=np.float64).reshape(4, 4)
+
+
+def write_scene(mi, problem, design, source, path, note=""):
+    """The source scene XML with each designed luminaire's scale and to_world replaced (by id,
+    else by order among the file's photometric_point emitters), comments kept, and a
+    ``<path>`` to the source's folder so its relative file names still resolve."""
+    import os
+    import xml.etree.ElementTree as ET
+    import re
+    with open(source, encoding="utf-8") as f:
+        text = f.read()
+    # Mitsuba's parser accepts "--" inside comments, XML (and ElementTree) does not.
+    text = re.sub(r"<!--(.*?)-->", lambda c: "<!--" + c.group(1).replace("--", "- -") + "-->", text, flags=re.S)
+    root = ET.fromstring(text, parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True)))
+    tree = ET.ElementTree(root)
+    points = [e for e in root.iter("emitter") if e.get("type") == "photometric_point"
+              and any(c.get("name") == "filename" for c in e)]
+    by_id = {e.get("id"): e for e in points if e.get("id")}
+    for k, f in enumerate(problem.fixtures):
+        e = by_id.get(f.name) or (points[k] if k < len(points) else None)
+        if e is None:
+            raise ValueError(f"{source}: no photometric_point element for luminaire {f.name!r}")
+        for c in list(e):
+            if c.tag == "transform" and c.get("name") == "to_world" or \
+                    c.tag == "float" and c.get("name") == "scale":
+                e.remove(c)
+        ET.SubElement(e, "float", name="scale", value=f"{design.dimming[k] * f.scale0:.6g}")
+        m = pose_matrix(mi, f, design.tilt[k], design.shift[k])
+        tr = ET.SubElement(e, "transform", name="to_world")
+        ET.SubElement(tr, "matrix", value=" ".join(f"{v:.9g}" for v in m.ravel()))
+    here = ET.Element("path", value=os.path.dirname(os.path.abspath(source)))
+    root.insert(0, here)
+    if note:
+        root.insert(0, ET.Comment(f" {note} "))
+    ET.indent(tree, space="    ")
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    tree.write(path, encoding="unicode", xml_declaration=False)
+
+
+def write_parameters(problem, design, path):
+    """CSV: per luminaire its file, dimming, scale, lumens, tilts (deg) and shifts (m)."""
+    import csv
+    import os
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    with open(path, "w", newline="") as out:
+        w = csv.writer(out)
+        w.writerow(["luminaire", "file", "dimming", "scale", "flux_lm", "tilt_x_deg", "tilt_y_deg", "shift_x_m",
+                    "shift_y_m"])
+        for k, f in enumerate(problem.fixtures):
+            w.writerow([f.name, f.file, f"{design.dimming[k]:.5f}", f"{design.dimming[k] * f.scale0:.6g}",
+                        f"{design.dimming[k] * f.lumens:.2f}", f"{design.tilt[k, 0]:.3f}", f"{design.tilt[k, 1]:.3f}",
+                        f"{design.shift[k, 0]:.4f}", f"{design.shift[k, 1]:.4f}"])
+
+
+def convergence_png(results, path, requirement):
+    """Flux (after rescaling), Ē and U₀ per evaluation, for each result (the optimiser and the
+    baseline), with the targets."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6))
+    for res in results:
+        h = res.history
+        x = [r["iteration"] for r in h]
+        flux = [r["design_flux"] if r["feasible"] else np.nan for r in h]
+        axes[0].plot(x, flux, ".", ms=3, label=f"{res.method} (feasible points)")
+        axes[1].plot(x, [r["mean"] for r in h], lw=1, label=res.method)
+        axes[2].plot(x, [r["uniformity"] for r in h], lw=1, label=res.method)
+    axes[0].set_ylabel("flux after rescaling (lm)")
+    axes[1].set_ylabel("mean illuminance (lx)")
+    axes[1].axhline(requirement.mean_lux, color="k", lw=0.6, ls="--")
+    axes[2].set_ylabel("uniformity U0")
+    axes[2].axhline(requirement.min_uniformity, color="k", lw=0.6, ls="--")
+    for ax in axes:
+        ax.set_xlabel("illuminance evaluation")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    from .falsecolor import save_figure
+    save_figure(fig, path)
