@@ -10,6 +10,15 @@ import photometry  # noqa: F401  (configures LLVM before Dr.Jit initialises)
 _REGISTERED = {}
 
 
+def filename_value(name):
+    """The value that sets a luminaire's ``filename`` through ``mi.traverse`` (Mitsuba's scene
+    parameters hold Dr.Jit arrays, not strings): ``params["lamp.filename"] =
+    emitters.filename_value("other.ies")``, then ``params.update()`` loads the new file."""
+    import mitsuba as mi
+    from .common import filename_value as value
+    return value(mi, name)
+
+
 def register():
     """Register every plugin for the current Mitsuba variant; returns the classes."""
     import mitsuba as mi

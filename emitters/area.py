@@ -55,7 +55,7 @@ PLUGIN = "photometric_area"
 
 def define(mi, dr):
     from .common import (color_norm, load_emission, luminaire_frame, offset_origin, plugin_error, put_emission,
-                         rotate, shares_luminaire, spectral_tools, subdivision_settings)
+                         reload_file, rotate, shares_luminaire, spectral_tools, subdivision_settings)
     from .subdivision import PlanarSource
 
     shifted = spectral_tools(mi, dr)
@@ -259,6 +259,7 @@ def define(mi, dr):
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            reload_file(self, PLUGIN, keys)
             if not keys or "parent" in keys:
                 self.source = None               # the shape moved: read its geometry again at next use
             self.color_norm = color_norm(mi, dr, self)

@@ -107,11 +107,57 @@ def constant_texture(emitter, plugin, props, name):
     return texture
 
 
-def luminaire(filename, props, settings=None):
+def luminaire(filename, props, settings=None, emitter=None):
     """The shared luminaire of a file: its model now (parsed, so a bad file fails at load) and
-    its reconstructed solid and direction sampler once fitted (``Luminaire.solid``/``.sampler``)."""
-    return load_luminaire(filename, tilt_deg=float(props.get("tilt_deg", 0.0)),
-                          **(settings or reconstruction_settings(props)))
+    its reconstructed solid and direction sampler once fitted (``Luminaire.solid``/``.sampler``).
+    With ``emitter``, what a new ``filename`` needs later (``reload_file``) is kept on it."""
+    tilt, settings = float(props.get("tilt_deg", 0.0)), settings or reconstruction_settings(props)
+    if emitter is not None:
+        import mitsuba as mi
+        emitter.file_options = (tilt, settings)
+        emitter.filename_bytes = filename_value(mi, filename)
+    return load_luminaire(filename, tilt_deg=tilt, **settings)
+
+
+def filename_value(mi, name):
+    """A file name as the value of a luminaire's ``filename`` in ``mi.traverse``: its UTF-8 bytes
+    as ``mi.UInt8`` (Mitsuba's scene parameters hold Dr.Jit types, not strings).
+    ``params["lamp.filename"] = emitters.filename_value(mi, "other.ies")``."""
+    return mi.UInt8(list(os.fsencode(str(name))))
+
+
+def filename_text(value):
+    """The file name held by a ``filename`` parameter (``filename_value``'s inverse)."""
+    return os.fsdecode(bytes(np.array(value, dtype=np.uint8).ravel().tolist()))
+
+
+def put_filename(emitter, callback):
+    """``filename`` in ``traverse``, for a luminaire built from a file."""
+    import mitsuba as mi
+    if getattr(emitter, "luminaire", None) is not None:
+        callback.put("filename", emitter.filename_bytes, mi.ParamFlags.NonDifferentiable)
+
+
+def reload_file(emitter, plugin, keys):
+    """After a ``filename`` edit: the luminaire of the new file, with the settings it was built
+    with (resolved by Mitsuba's file resolver: absolute, or relative to the working directory
+    and the resolver's paths). A missing or bad file is refused and the old one kept."""
+    if keys and "filename" not in keys or getattr(emitter, "luminaire", None) is None:
+        return
+    import mitsuba as mi
+    name = filename_text(emitter.filename_bytes)
+    if name == emitter.filename:
+        return
+    if not name:
+        emitter.filename_bytes = filename_value(mi, emitter.filename)
+        raise plugin_error(plugin, "filename", "cannot be emptied (a luminaire built from a file keeps one)")
+    tilt, settings = emitter.file_options
+    try:
+        emitter.luminaire = load_luminaire(name, tilt_deg=tilt, **settings)
+    except Exception:
+        emitter.filename_bytes = filename_value(mi, emitter.filename)
+        raise
+    emitter.filename = name
 
 
 def load_emission(emitter, props, plugin, settings=None):
@@ -131,7 +177,8 @@ def load_emission(emitter, props, plugin, settings=None):
     emitter.raw_intensity = bool(props.get("raw_intensity", False))
     if emitter.filename:
         emitter.intensity = constant_texture(emitter, plugin, props, "intensity")
-        emitter.luminaire = luminaire(emitter.filename, props, settings or reconstruction_settings(props, plugin))
+        emitter.luminaire = luminaire(emitter.filename, props, settings or reconstruction_settings(props, plugin),
+                                      emitter=emitter)
     else:
         emitter.radiance = constant_texture(emitter, plugin, props, "radiance")
         emitter.luminaire = None
@@ -195,6 +242,7 @@ def put_emission(emitter, callback):
     """``traverse`` of a surface luminaire: its scale and its radiance or intensity texture."""
     import mitsuba as mi
     callback.put("scale", emitter.scale, mi.ParamFlags.Differentiable)
+    put_filename(emitter, callback)
     if emitter.luminaire is None:
         callback.put("radiance", emitter.radiance, mi.ParamFlags.Differentiable)
     else:

@@ -48,7 +48,7 @@ PLUGIN = "photometric_cylinder"
 
 
 def define(mi, dr):
-    from .common import (choice, color_norm, load_emission, offset_origin, plugin_error, put_emission,
+    from .common import (choice, color_norm, load_emission, reload_file, offset_origin, plugin_error, put_emission,
                          reconstruction_settings, renamed, rotate, shares_luminaire, spectral_tools,
                          subdivision_settings)
     from .subdivision import PlanarSource, descend_bintree, normalised_fit
@@ -524,6 +524,7 @@ def define(mi, dr):
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            reload_file(self, PLUGIN, keys)
             if not keys or "parent" in keys:
                 self.tube = None               # the shape moved: read its geometry again at next use
             self.color_norm = color_norm(mi, dr, self)

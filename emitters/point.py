@@ -39,7 +39,8 @@ PLUGIN = "photometric_point"
 
 def define(mi, dr):
     from .common import (color_norm, constant_texture, intensity_key, frame_of, from_frame, luminaire, number,
-                         reconstruction_settings, shares_luminaire, spectral_tools, to_frame)
+                         put_filename, reconstruction_settings, reload_file, shares_luminaire, spectral_tools,
+                         to_frame)
 
     _shifted = spectral_tools(mi, dr)
     TRANSFORM = getattr(mi, "AffineTransform4f", None) or mi.Transform4f
@@ -52,7 +53,7 @@ def define(mi, dr):
             self.intensity = constant_texture(self, PLUGIN, props, "intensity")
             self.scale = mi.Float(number(props, PLUGIN, "scale", 1.0))
             self.filename = props.get("filename", "")
-            self.luminaire = luminaire(self.filename, props, reconstruction_settings(props, PLUGIN)) \
+            self.luminaire = luminaire(self.filename, props, reconstruction_settings(props, PLUGIN), emitter=self) \
                 if self.filename else None
             self.raw_intensity = bool(props.get("raw_intensity", False))
             self.color_norm = color_norm(mi, dr, self, intensity_key(props))
@@ -179,8 +180,10 @@ def define(mi, dr):
             callback.put("scale", self.scale, mi.ParamFlags.Differentiable)
             callback.put("intensity", self.intensity, mi.ParamFlags.Differentiable)
             callback.put("to_world", self.to_world, mi.ParamFlags.Differentiable)
+            put_filename(self, callback)
 
         def parameters_changed(self, keys):
+            reload_file(self, PLUGIN, keys)
             self.color_norm = color_norm(mi, dr, self)
             if not keys or "to_world" in keys:
                 self._update_frame()

@@ -211,3 +211,52 @@ def test_prb_gradients_of_scale_and_aim_match_finite_differences():
     the derivative with respect to where a point light is: only scale and aim are compared."""
     ad, fd = gradients(WALL, {"type": "prb", "max_depth": 2})
     np.testing.assert_allclose(ad[2:], fd[2:], rtol=0.02)
+
+
+BATWING = f"{SCENES}/luminaires/batwing.ies"
+
+
+def luminaire_scene(kind, path):
+    lamp = {"rectangle": {"type": "rectangle", "emitter": {"type": "photometric_area", "filename": path},
+                          "to_world": T().translate([0, 0, 1.5]).rotate([1, 0, 0], 180).scale(0.3)},
+            "tube": {"type": "cylinder", "emitter": {"type": "photometric_cylinder", "filename": path},
+                     "to_world": T().translate([-0.5, 0, 1.5]).rotate([0, 1, 0], 90).scale([0.03, 0.03, 1.0])},
+            "point": {"type": "photometric_point", "filename": path,
+                      "to_world": T().translate([0, 0, 1.5]).rotate([1, 0, 0], 180)}}[kind]
+    return mi.load_dict({
+        "type": "scene", "integrator": {"type": "path", "max_depth": 2},
+        "sensor": {"type": "perspective", "to_world": T().look_at(origin=[0, -3, 3], target=[0, 0, 0], up=[0, 0, 1]),
+                   "film": {"type": "hdrfilm", "width": 24, "height": 24},
+                   "sampler": {"type": "independent", "sample_count": 8}},
+        "floor": {"type": "rectangle", "to_world": T().scale(3), "bsdf": {"type": "diffuse"}},
+        "lamp": lamp})
+
+
+@pytest.mark.parametrize("kind", ["point", "rectangle", "tube"])
+def test_changing_filename_through_traverse_equals_a_fresh_load(kind):
+    """``params[...filename] = emitters.filename_value(path)`` loads the new file (its shared,
+    cached solid) with the emitter's settings: the same image as the scene loaded with it."""
+    scene = luminaire_scene(kind, WALL)
+    params = mi.traverse(scene)
+    key = "lamp.filename" if kind == "point" else "lamp.emitter.filename"
+    from emitters.common import filename_text
+    assert filename_text(params[key]) == WALL
+    before = np.array(mi.render(scene, seed=1))
+    params[key] = emitters.filename_value(BATWING)
+    params.update()
+    edited = np.array(mi.render(scene, seed=1))
+    fresh = np.array(mi.render(luminaire_scene(kind, BATWING), seed=1))
+    assert abs(edited.mean() / before.mean() - 1) > 0.1          # a different luminaire
+    assert np.abs(edited - fresh).max() <= 1e-5 * fresh.max()
+
+
+def test_a_missing_file_through_traverse_is_refused_and_the_old_one_kept():
+    scene = luminaire_scene("point", WALL)
+    params = mi.traverse(scene)
+    before = np.array(mi.render(scene, seed=1))
+    params["lamp.filename"] = emitters.filename_value("no/such/file.ies")
+    with pytest.raises(Exception, match="no/such/file.ies"):
+        params.update()
+    from emitters.common import filename_text
+    assert filename_text(mi.traverse(scene)["lamp.filename"]) == WALL
+    np.testing.assert_array_equal(np.array(mi.render(scene, seed=1)), before)
