@@ -209,9 +209,9 @@ class Problem:
                 if v.kind == "scale":
                     dim[i] = value
                 elif v.kind.startswith("aim"):
-                    tilt[i, v.kind.endswith("y")] = value
+                    tilt[i, int(v.kind.endswith("y"))] = value
                 else:
-                    shift[i, v.kind.endswith("y")] = value
+                    shift[i, int(v.kind.endswith("y"))] = value
         return dim, tilt, shift
 
     def _make_receivers(self, points):
@@ -235,9 +235,9 @@ class Problem:
                 if v.kind == "scale":
                     dim[i] = value
                 elif v.kind.startswith("aim"):
-                    tilt[i][v.kind.endswith("y")] = value
+                    tilt[i][int(v.kind.endswith("y"))] = value
                 else:
-                    shift[i][v.kind.endswith("y")] = value
+                    shift[i][int(v.kind.endswith("y"))] = value
         flux = mi.Float(0.0)
         self._dimming = dim
         for i, f in enumerate(self.fixtures):

@@ -166,8 +166,10 @@ def test_written_scene_reloads_as_the_design(rgb, tmp_path):
     pts, _, _, _ = lux.grid_points(2, 0.0, (-3, 3, -3, 3), 9, 9)
     problem = design.Problem(mi, dr, scene, pts, vary=("scale", "aim", "position"),
                              start={"scale": 0.7, "aim": 12.0, "position": 0.3})
-    E, _, _, _ = problem.evaluate(problem.u0)
-    d = problem.design(problem.u0, E, rescale=False)
+    u = np.linspace(0.15, 0.9, len(problem.variables))       # every variable its own value
+    E, _, _, _ = problem.evaluate(u)
+    d = problem.design(u, E, rescale=False)
+    assert len(set(np.round(d.tilt.ravel(), 6))) == 4 and len(set(np.round(d.shift.ravel(), 6))) == 4
     design.write_scene(mi, problem, d, str(source), str(tmp_path / "out" / "two_designed.xml"))
     again = mi.load_file(str(tmp_path / "out" / "two_designed.xml"))
     fresh = design.Problem(mi, dr, again, pts, vary=("scale",))
