@@ -62,7 +62,10 @@ def fixtures_of(mi, scene):
             node = params.properties[key][2]
             by_node[id(node)] = key[: -len(".to_world")]
     out = []
+    points = []
     for em in scene.emitters():
+        points += em.walk_members() if getattr(em, "walk_kind", None) == "array" else [em]
+    for em in points:
         if getattr(em, "walk_kind", None) != "point" or getattr(em, "luminaire", None) is None:
             continue
         name = by_node.get(id(em)) or em.id()
@@ -486,7 +489,8 @@ def write_scene(mi, problem, design, source, path, note=""):
               and any(c.get("name") == "filename" for c in e)]
     by_id = {e.get("id"): e for e in points if e.get("id")}
     for k, f in enumerate(problem.fixtures):
-        e = by_id.get(f.name) or (points[k] if k < len(points) else None)
+        # a luminaire array's member is named array.member in traverse
+        e = by_id.get(f.name) or by_id.get(f.name.split(".")[-1]) or (points[k] if k < len(points) else None)
         if e is None:
             raise ValueError(f"{source}: no photometric_point element for luminaire {f.name!r}")
         for c in list(e):

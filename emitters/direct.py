@@ -194,6 +194,11 @@ def define(mi, dr):
             cos = dr.dot(si.n, w)
             return dr.select(visible, brdf(w, facing) * em.eval_direction(si, ds, visible) * cos, 0.0)
 
+        def _array(self, scene, em, si, brdf, active):
+            """Every member of a luminaire array, as separate luminaires."""
+            return sum((self._point(scene, m, si, brdf, active) for m in em.walk_members()),
+                       dr.zeros(mi.Spectrum, dr.width(si.p)))
+
         def _source(self, geo):
             """This integrator's bintree over a planar source (its own threshold and depth)."""
             return PlanarSource(geo.o, geo.U, geo.V, geo.n, disk=geo.disk, threshold_sr=self.settings["threshold_sr"],
@@ -329,7 +334,7 @@ def define(mi, dr):
             when a sampler is given, else they are left out."""
             result = dr.zeros(mi.Spectrum, dr.width(si.p))
             self._stats = []
-            walks = {"point": self._point, "planar": self._area, "tube": self._tube}
+            walks = {"point": self._point, "planar": self._area, "tube": self._tube, "array": self._array}
             for em in scene.emitters():
                 kind = getattr(em, "walk_kind", None)         # this project's luminaires
                 if kind in walks:

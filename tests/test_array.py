@@ -1,0 +1,182 @@
+"""photometric_array: many point luminaires as one emitter, each light sample's luminaire chosen
+by importance. Same light as the separate luminaires (photometric_direct: bit for bit), unbiased
+under Mitsuba's direct and light-tracing integrators, selection probabilities that Mitsuba's χ²
+harness accepts and that equal an independent float64 computation, members edited through
+mi.traverse, construction errors that name the plugin."""
+
+import os
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+import pytest
+
+from conftest import SCENES, T
+
+WALL = os.path.join(SCENES, "luminaires", "wallwasher.ies")
+TROFFER = os.path.join(SCENES, "luminaires", "troffer.ies")
+
+pytestmark = pytest.mark.usefixtures("rgb")
+
+
+def members(n=6):
+    """Asymmetric and quadrant files, different scales, yaws and a warm tint."""
+    out = {}
+    for i in range(n):
+        m = {"type": "photometric_point", "filename": WALL if i % 2 else TROFFER, "scale": 1.0 + 0.3 * i,
+             "to_world": T().translate([-3.0 + 1.2 * i, 0.6 * (i % 3) - 0.6, 2.5]).rotate([1, 0, 0], 180)
+             .rotate([0, 0, 1], 40.0 * i)}
+        if i == 3:
+            m["intensity"] = {"type": "rgb", "value": [1.0, 0.8, 0.6]}
+        out[f"m{i}"] = m
+    return out
+
+
+def scene(array, res=32, lamps=None):
+    base = {"type": "scene",
+            "sensor": {"type": "perspective", "to_world": T().look_at(origin=[0, -6, 5], target=[0, 0, 0], up=[0, 0, 1]),
+                       "film": {"type": "hdrfilm", "width": res, "height": res, "rfilter": {"type": "box"}}},
+            "floor": {"type": "rectangle", "to_world": T().scale(5), "bsdf": {"type": "diffuse"}},
+            "box": {"type": "cube", "to_world": T().translate([0.5, 0.0, 0.5]).scale(0.5)}}
+    lamps = lamps or members()
+    if array:
+        base["lamps"] = dict({"type": "photometric_array"}, **lamps)
+    else:
+        base.update(lamps)
+    return mi.load_dict(base)
+
+
+def render(s, integrator, spp, seed=0):
+    return np.array(mi.render(s, integrator=mi.load_dict(integrator), spp=spp, seed=seed), dtype=np.float64)
+
+
+def test_an_array_is_one_emitter_and_the_same_light_as_its_members():
+    separate, array = scene(False), scene(True)
+    assert len(separate.emitters()) == 6 and len(array.emitters()) == 1
+    a = render(separate, {"type": "photometric_direct"}, 4)
+    b = render(array, {"type": "photometric_direct"}, 4)
+    assert a.mean() > 0
+    np.testing.assert_allclose(b, a, rtol=1e-6, atol=1e-6 * a.max())
+
+
+def test_importance_selection_is_unbiased_and_beats_uniform_selection():
+    """Mitsuba's direct integrator, 16 seeds × 16 spp, against photometric_direct's noise-free
+    image at the same seed and spp (the same pixel positions, so what differs is the light
+    sampling alone): the array's mean difference within 3 standard errors of zero, and its MSE
+    several times lower than the six separate luminaires' (Mitsuba's uniform choice)."""
+    out = {}
+    for array in (False, True):
+        s = scene(array)
+        diffs, errs = [], []
+        for k in range(16):
+            img = render(s, {"type": "direct"}, 16, seed=k)
+            ref = render(s, {"type": "photometric_direct"}, 16, seed=k)
+            diffs.append(img.mean() - ref.mean())
+            errs.append(((img - ref) ** 2).mean())
+        out[array] = (np.mean(diffs), np.std(diffs, ddof=1) / 4.0, np.mean(errs), ref.mean())
+    bias, se, mse, level = out[True]
+    assert abs(bias) <= 3 * se + 1e-5 * level, out
+    assert out[False][2] > 3.0 * mse, out
+
+
+def test_light_tracing_through_an_array_matches_path_tracing():
+    """ptracer picks a member in proportion to its flux (an exact pdf) and connects from its position."""
+    s = scene(True, res=24)
+    light = render(s, {"type": "ptracer", "max_depth": 2}, 256)
+    path = render(s, {"type": "path", "max_depth": 2}, 256)
+    assert abs(light.mean() / path.mean() - 1) < 0.02
+
+
+def independent_probabilities(s, p, n):
+    """float64 selection probabilities at p with normal n: Y·I(ω)/d²·(max(n·ω, 0) + 0.05), I from
+    each member's solid (numpy), Y its scale × colour norm."""
+    em = s.emitters()[0]
+    from photometry.solid import evaluate_many
+    from emitters.common import luminaire_frame
+    w = []
+    for m in em.members:
+        pose = np.array(mi.traverse(s)[f"lamps.{em.names[em.members.index(m)]}.to_world"].matrix).reshape(4, 4)
+        pos = pose[:3, 3]
+        d = pos - p
+        dist = np.linalg.norm(d)
+        rows = luminaire_frame(pose[:3, :3])
+        local = rows @ (-d / dist)
+        cd = float(evaluate_many(m.solid, local[None, :])[0])
+        y = float(np.array(m.scale * m.color_norm).ravel()[0])
+        from emitters.common import texture_luminance
+        y *= texture_luminance(mi, dr, m.intensity)
+        w.append(y * cd / dist ** 2 * (max(np.dot(n, d / dist), 0.0) + 0.05))
+    w = np.array(w)
+    return w / w.sum()
+
+
+def test_selection_probabilities_pass_chi2_and_equal_a_float64_computation():
+    from mitsuba.chi2 import ChiSquareTest, LineDomain
+    s = scene(True)
+    em = s.emitters()[0]
+    n_members = len(em.members)
+    p, n = np.array([0.4, -0.3, 0.0]), np.array([0.0, 0.0, 1.0])
+
+    def at(count):
+        it = dr.zeros(mi.SurfaceInteraction3f, count)
+        it.p = mi.Point3f(*[float(c) for c in p])
+        it.n = mi.Normal3f(*[float(c) for c in n])
+        return it
+    probs = np.array([float(np.array(q)[0]) for q in em.selection_pdfs(at(1))])
+    np.testing.assert_allclose(probs, independent_probabilities(s, p, n), rtol=2e-3)
+    assert probs.sum() == pytest.approx(1.0, abs=1e-6)
+
+    def sample(u):
+        ds, _ = em.sample_direction(at(dr.width(u)), mi.Point2f(u.x, 0.5))
+        return mi.Vector1f(ds.uv.x + 0.5)
+
+    def pdf(x):
+        index = mi.UInt32(dr.clip(x, 0.0, n_members - 1e-3))      # LineDomain passes the coordinate
+        return dr.gather(mi.Float, mi.Float(probs), index)
+    test = ChiSquareTest(LineDomain(bounds=[0.0, float(n_members)]), sample, pdf, sample_dim=1,
+                         sample_count=200_000, res=n_members, ires=4)
+    assert test.run(significance_level=0.01), test.messages
+
+
+def test_members_are_edited_through_traverse_like_separate_luminaires():
+    s = scene(True)
+    params = mi.traverse(s)
+    assert {"lamps.m0.scale", "lamps.m0.to_world", "lamps.m0.filename"} <= set(params.keys())
+    params["lamps.m2.scale"] = 3.0
+    params["lamps.m4.to_world"] = type(params["lamps.m4.to_world"])(T().translate([1.0, 1.0, 2.0]).rotate([1, 0, 0], 160))
+    params.update()
+    edited = render(s, {"type": "photometric_direct"}, 4)
+    fresh_members = members()
+    fresh_members["m2"]["scale"] = 3.0
+    fresh_members["m4"]["to_world"] = T().translate([1.0, 1.0, 2.0]).rotate([1, 0, 0], 160)
+    fresh = scene(False, lamps=fresh_members)
+    expected = render(fresh, {"type": "photometric_direct"}, 4)
+    np.testing.assert_allclose(edited, expected, rtol=1e-5, atol=1e-5 * expected.max())
+
+
+def test_an_array_loads_from_xml(tmp_path):
+    path = tmp_path / "array.xml"
+    path.write_text(f"""<scene version="3.0.0">
+    <shape type="rectangle"><transform name="to_world"><scale value="4"/></transform></shape>
+    <emitter type="photometric_array" id="lamps">
+        <emitter type="photometric_point" id="a"><string name="filename" value="{TROFFER}"/>
+            <transform name="to_world"><rotate x="1" angle="180"/><translate x="-1" z="2.5"/></transform></emitter>
+        <emitter type="photometric_point" id="b"><string name="filename" value="{WALL}"/>
+            <transform name="to_world"><rotate x="1" angle="180"/><translate x="1" z="2.5"/></transform></emitter>
+    </emitter>
+</scene>""")
+    s = mi.load_file(str(path))
+    assert len(s.emitters()) == 1 and len(s.emitters()[0].members) == 2
+    assert {"lamps.a.to_world", "lamps.b.to_world"} <= set(mi.traverse(s).keys())
+
+
+@pytest.mark.parametrize("extra,message", [
+    ({}, "needs at least one nested photometric_point"),
+    ({"x": {"type": "point"}}, "must be a photometric_point emitter"),
+    ({"selection": "best"}, "must be one of"),
+])
+def test_construction_errors_name_the_plugin_and_the_parameter(extra, message):
+    lamps = {} if "selection" not in extra else {"a": {"type": "photometric_point", "filename": WALL}}
+    with pytest.raises(Exception, match=message) as info:
+        mi.load_dict({"type": "scene", "lamps": dict({"type": "photometric_array"}, **lamps, **extra)})
+    assert "photometric_array" in str(info.value)
