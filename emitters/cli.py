@@ -388,9 +388,8 @@ def _design(args):
     results = [result]
     if args.baseline:
         problem.evaluations = 0
-        base = design.grid_search(problem, result.evaluations, progress=bar("baseline"))
+        base = design.grid_search(problem, result.evaluations, progress=bar("baseline"), check=fine_pts)
         print(file=sys.stderr)
-        problem.settle(base.best, fine_pts)
         results.append(base)
     os.makedirs(args.out_dir, exist_ok=True)
     stem = os.path.splitext(os.path.basename(args.scene))[0]

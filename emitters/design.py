@@ -416,51 +416,69 @@ def optimise(problem, objective=None, iterations=100, learning_rate=0.03, progre
     return Result(best, start, history, problem.evaluations, time.perf_counter() - start_time, "gradient")
 
 
-def grid_search(problem, budget, levels=5, progress=None):
-    """The baseline: every combination of ``levels`` values per variable when that fits the
-    budget of illuminance evaluations, else a compass search (each variable in turn moved
-    ± step from the best point, the step halved after a sweep with no gain) from the start."""
+def grid_search(problem, budget, levels=5, progress=None, check=None, finalists=3):
+    """The baseline, under a budget of illuminance evaluations: every combination of ``levels``
+    values per variable when that fits, then (or, with too many variables, from the start) a
+    compass search from the best point, each variable in turn moved ± step, the step halved
+    after a sweep with no gain. As the optimiser checks its best design once per pass, the
+    ``finalists`` best feasible designs are checked (``Problem.settle`` on ``check``) and the
+    best that passes is kept."""
     start_time = time.perf_counter()
     n = len(problem.variables)
     E, _, _, _ = problem.evaluate(problem.u0)
     start = best = problem.design(problem.u0, E, rescale=False)
-    history, count = [], 1
+    history, count, seen = [], 1, []
 
     def visit(u):
         nonlocal best, count
         E, flux, _, _ = problem.evaluate(u)
         count += 1
         d = problem.design(u, E)
+        seen.append(d)
         history.append({"iteration": count - 1, "flux": flux, "mean": d.mean, "uniformity": d.uniformity,
                         "design_flux": d.flux, "feasible": d.feasible})
         if d.score < best.score:
             best = d
         _progress(progress, count, budget, d)
-        return d
     while levels > 1 and levels ** n > budget - 1:
         levels -= 1
+    method = "compass"
+    step = 0.25
     if levels >= 2:
+        method = "grid"
         axes = np.linspace(0.0, 1.0, levels)
         for idx in np.ndindex(*(levels,) * n):
             visit(axes[list(idx)])
+        step = 0.5 / (levels - 1)
+    while count < budget and step > 1e-3:
+        gained = False
+        for j in range(n):
+            for sign in (1.0, -1.0):
+                if count >= budget:
+                    break
+                u = best.u.copy()
+                u[j] = np.clip(u[j] + sign * step, 0.0, 1.0)
+                if u[j] == best.u[j]:
+                    continue
+                before = best.score
+                visit(u)
+                gained |= best.score < before
+        if not gained:
+            step /= 2.0
+    req = problem.requirement
+    passed = None
+    for d in sorted((d for d in seen if d.feasible), key=lambda d: d.score)[:finalists]:
+        mean, u0 = problem.settle(d, check)
+        if u0 >= req.min_uniformity and mean >= req.mean_lux * (1 - 1e-4):
+            passed = d
+            break
+    if passed is not None:
+        best = passed
     else:
-        step = 0.25
-        while count < budget and step > 1e-3:
-            gained = False
-            for j in range(n):
-                for sign in (1.0, -1.0):
-                    if count >= budget:
-                        break
-                    u = best.u.copy()
-                    u[j] = np.clip(u[j] + sign * step, 0.0, 1.0)
-                    if u[j] == best.u[j]:
-                        continue
-                    before = best.score
-                    visit(u)
-                    gained |= best.score < before
-            if not gained:
-                step /= 2.0
-    return Result(best, start, history, count, time.perf_counter() - start_time, "grid" if levels >= 2 else "compass")
+        problem.settle(best, check)
+        best.feasible = False
+    return Result(best, start, history, count, time.perf_counter() - start_time,
+                  method if method == "compass" else "grid+compass")
 
 
 # -- what the ``photometric design`` command writes ----------------------------------------------

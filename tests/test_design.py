@@ -188,7 +188,8 @@ def test_baseline_is_a_full_grid_when_the_budget_allows_and_a_compass_search_oth
     req = design.Requirement(mean_lux=20.0, min_uniformity=0.2)
     problem = design.Problem(mi, dr, scene, pts, vary=("scale",), requirement=req)
     grid = design.grid_search(problem, budget=30)
-    assert grid.method == "grid" and grid.evaluations == 1 + 25          # 5 levels, two dimmings
+    assert grid.method == "grid+compass" and grid.evaluations == 30      # 5 levels, two dimmings: 25, then 4 moves
+    assert len(grid.history) == 29
     problem.evaluations = 0
     compass = design.grid_search(design.Problem(mi, dr, scene, pts, vary=("scale", "aim"), requirement=req),
                                  budget=20)

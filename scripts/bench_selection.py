@@ -1,0 +1,102 @@
+"""Light selection in many-luminaire scenes: N separate luminaires (Mitsuba picks one uniformly per
+light sample) against one ``photometric_array`` of the same luminaires (picked by importance),
+at equal time.
+
+    python scripts/bench_selection.py [--res 96] [--spp 16] [--seeds 4] [--out docs/bench_selection.json]
+
+For the office and the street, photometric and Lambertian: Mitsuba's ``direct`` integrator renders
+both versions at the same spp and seeds; the error is measured against ``photometric_direct``'s
+noise-free image at the same seed and spp (the same pixel positions, so only the light sampling
+differs). Equal-time MSE: each MSE times the render time (MSE falls as 1/spp, so MSE × time is
+what a fixed time budget buys); the gain is separate / array. Unbiasedness: the mean difference
+over the seeds with its standard error. Every render is timed after a warm-up of the same kernel.
+"""
+
+import photometry  # noqa: F401  (points Dr.Jit at a working LLVM before it starts)
+import argparse
+import json
+import os
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SCENES = os.path.join(HERE, "..", "scenes")
+NAMES = ["office_photometric.xml", "office_lambert.xml", "street_photometric.xml", "street_lambert.xml"]
+
+
+def as_array(path, out):
+    """The scene with every top-level photometric_point moved into one photometric_array."""
+    import re
+    with open(path, encoding="utf-8") as f:
+        text = re.sub(r"<!--(.*?)-->", "", f.read(), flags=re.S)
+    root = ET.fromstring(text)
+    array = ET.Element("emitter", type="photometric_array", id="lamps")
+    for e in [e for e in root if e.tag == "emitter" and e.get("type") == "photometric_point"]:
+        root.remove(e)
+        array.append(e)
+    root.append(array)
+    root.insert(0, ET.Element("path", value=os.path.dirname(os.path.abspath(path))))
+    ET.ElementTree(root).write(out, encoding="unicode")
+    return out
+
+
+def timed_render(mi, scene, integrator, spp, seed):
+    mi.render(scene, integrator=integrator, spp=spp, seed=seed + 1000)       # warm-up: compile
+    start = time.perf_counter()
+    img = np.array(mi.render(scene, integrator=integrator, spp=spp, seed=seed), dtype=np.float64)
+    return img, time.perf_counter() - start
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--res", type=int, default=96)
+    ap.add_argument("--spp", type=int, default=16)
+    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--out", default="docs/bench_selection.json")
+    args = ap.parse_args()
+    import mitsuba as mi
+    mi.set_variant("llvm_ad_rgb")
+    import emitters
+    emitters.register()
+    from emitters.common import LUMA
+    direct = mi.load_dict({"type": "direct", "hide_emitters": True})
+    exact = mi.load_dict({"type": "photometric_direct", "hide_emitters": True})
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in NAMES:
+            path = os.path.join(SCENES, name)
+            scenes = {"separate": mi.load_file(path, res=args.res),
+                      "array": mi.load_file(as_array(path, os.path.join(tmp, name)), res=args.res)}
+            row = {"scene": name, "luminaires": len(scenes["separate"].emitters()), "res": args.res, "spp": args.spp}
+            for kind, scene in scenes.items():
+                mse, seconds, diffs = [], [], []
+                for seed in range(args.seeds):
+                    img, t = timed_render(mi, scene, direct, args.spp, seed)
+                    ref = np.array(mi.render(scene, integrator=exact, spp=args.spp, seed=seed), dtype=np.float64)
+                    y, y_ref = img[..., :3] @ LUMA, ref[..., :3] @ LUMA
+                    mse.append(float(((y - y_ref) ** 2).mean()) / max(float((y_ref ** 2).mean()), 1e-30))
+                    seconds.append(t)
+                    diffs.append(float(y.mean() / y_ref.mean() - 1.0))
+                row[kind] = {"relative_mse": float(np.mean(mse)), "seconds": float(np.median(seconds)),
+                             "bias": float(np.mean(diffs)), "bias_se": float(np.std(diffs, ddof=1) / np.sqrt(len(diffs)))}
+            s, a = row["separate"], row["array"]
+            row["equal_time_mse_gain"] = (s["relative_mse"] * s["seconds"]) / (a["relative_mse"] * a["seconds"])
+            rows.append(row)
+            print(f"{name}: {row['luminaires']} luminaires; separate rel. MSE {s['relative_mse']:.3g} in {s['seconds']:.2f} s, "
+                  f"array {a['relative_mse']:.3g} in {a['seconds']:.2f} s; equal-time gain {row['equal_time_mse_gain']:.1f}x; "
+                  f"array bias {100 * a['bias']:+.2f} % ± {100 * a['bias_se']:.2f} %", flush=True)
+    with open(args.out, "w") as f:
+        json.dump(rows, f, indent=1)
+    print("| scene | luminaires | separate: rel. MSE, time (s) | array: rel. MSE, time (s) | equal-time MSE gain | array mean − exact (%) |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        s, a = r["separate"], r["array"]
+        print(f"| {r['scene']} | {r['luminaires']} | {s['relative_mse']:.3g}, {s['seconds']:.2f} | {a['relative_mse']:.3g}, "
+              f"{a['seconds']:.2f} | {r['equal_time_mse_gain']:.1f}× | {100 * a['bias']:+.2f} ± {100 * a['bias_se']:.2f} |")
+
+
+if __name__ == "__main__":
+    main()
