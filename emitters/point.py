@@ -118,15 +118,27 @@ def define(mi, dr):
             """Illuminance-giving intensity/d² arriving at `it` from the light (0 at d = 0).
             The geometry is the light's own position (ds.p is that point): integrators such as
             prb pass a detached ds, and the gradient with respect to where the light is and how
-            it is aimed must still flow."""
+            it is aimed must still flow.
+
+            Mitsuba's prb also evaluates the receiver's BSDF with that detached direction, so
+            the receiver cosine would carry no derivative with respect to the light's position.
+            The value is multiplied by cos(n, ω)/cos(n, ds.d) with ω from the light's own
+            position: exactly 1, and its derivative is that cosine's where ds.d is detached
+            (exact for diffuse receivers) and zero where ds.d is differentiable (no double count,
+            as in photometric_direct)."""
             d = mi.Vector3f(self._position() - it.p)
             dist2 = dr.squared_norm(d)
             inv_dist = dr.rsqrt(dr.maximum(dist2, 1e-30))
-            local = self._local(-d * inv_dist)
+            w = d * inv_dist
+            local = self._local(-w)
             si = dr.zeros(mi.SurfaceInteraction3f)
             si.wavelengths = it.wavelengths
             value = self._spectrum(si, active) * self._candela(local) * inv_dist * inv_dist
-            return dr.select(active & (dist2 > 0), value, 0.0)
+            n = mi.Vector3f(it.n)
+            cos_given = dr.dot(n, ds.d)
+            cos_own = dr.dot(n, w)
+            ratio = dr.select(dr.abs(cos_given) > 1e-6, cos_own / cos_given, 1.0)
+            return dr.select(active & (dist2 > 0), value * ratio, 0.0)
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             si = dr.zeros(mi.SurfaceInteraction3f)

@@ -1,11 +1,12 @@
 """Scenes of many luminaires against the same number of Mitsuba built-ins: load time, first
 render, steady render and resident memory, each configuration in a fresh process.
 
-    python scripts/bench_scale.py [--n 1 4 16 64 256] [--kinds point area] [--out docs/bench_scale]
+    python scripts/bench_scale.py [--n 1 4 16 64 256] [--kinds point array area] [--out docs/bench_scale]
 
 N luminaires on a grid 1 m apart, 3 m over a floor, aimed down; 256², path tracing (depth 3),
 ``--spp`` samples. ``point``: N ``photometric_point`` of one file (and of 4 files) against N
-built-in ``point``; ``area``: N ``photometric_area`` 0.3 m panels against N built-in ``area``
+built-in ``point``; ``array``: one ``photometric_array`` of N members against N ``point``;
+``area``: N ``photometric_area`` 0.3 m panels against N built-in ``area``
 lights on the same rectangles. A built-in/built-in pair in the same run is the control for the
 machine's noise. Reconstruction cache off, so "load" includes one fit per distinct file.
 """
@@ -48,6 +49,9 @@ def child(n, light, files, spp, res):
             scene[f"l{i}"] = {"type": "point", "to_world": pose, "intensity": 200.0}
         elif light == "photometric_point":
             scene[f"l{i}"] = {"type": "photometric_point", "filename": f, "to_world": pose}
+        elif light == "photometric_array":
+            scene.setdefault("lamps", {"type": "photometric_array"})[f"l{i}"] = \
+                {"type": "photometric_point", "filename": f, "to_world": pose}
         elif light == "area":
             scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
                               "emitter": {"type": "area", "radiance": 500.0}}
@@ -87,8 +91,9 @@ def main():
     env = dict(os.environ, PHOTOMETRY_CACHE="0")
     rows = []
     for kind in args.kinds:
-        configs = [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)] if kind == "point" \
-            else [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)]
+        configs = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
+                   "array": [("point", 1), ("photometric_array", 1)],
+                   "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)]}[kind]
         for n in args.n:
             for light, files in configs:
                 run = subprocess.run([sys.executable, __file__, "--child", str(n), light, str(files), str(args.spp),

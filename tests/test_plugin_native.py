@@ -206,11 +206,15 @@ def test_pose_and_scale_gradients_of_photometric_direct_match_finite_differences
     np.testing.assert_allclose(ad, fd, rtol=0.02)
 
 
-def test_prb_gradients_of_scale_and_aim_match_finite_differences():
-    """Mitsuba's prb detaches a light sample's position, so the receiver's cosine does not carry
-    the derivative with respect to where a point light is: only scale and aim are compared."""
-    ad, fd = gradients(WALL, {"type": "prb", "max_depth": 2})
-    np.testing.assert_allclose(ad[2:], fd[2:], rtol=0.02)
+@pytest.mark.parametrize("name", ["wallwasher.ies", "cu-calc__3.IES"])
+def test_prb_gradients_of_position_scale_and_aim_match_finite_differences(name):
+    """Mitsuba's prb detaches a light sample's position and evaluates the receiver's BSDF with
+    it; photometric_point's eval_direction carries the receiver cosine's derivative itself, so
+    position gradients under prb are right on a diffuse floor too."""
+    path = WALL if name == "wallwasher.ies" else real_path(name)
+    ad, fd = gradients(path, {"type": "prb", "max_depth": 2})
+    assert np.all(np.abs(fd) > 1e-3)
+    np.testing.assert_allclose(ad, fd, rtol=0.02)
 
 
 BATWING = f"{SCENES}/luminaires/batwing.ies"
