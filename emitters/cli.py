@@ -334,7 +334,6 @@ def _parse_bounds(text):
 def _design(args):
     import json
     import os
-    import time
     import mitsuba as mi
     mi.set_variant(args.variant)
     import drjit as dr

@@ -6,6 +6,14 @@ import warnings
 
 import pytest
 
+import photometry  # noqa: F401,E402  (points Dr.Jit at a working LLVM before it starts)
+import mitsuba as mi
+
+# One default variant for the whole suite, set before any test module is imported (modules build
+# scalar transforms at import); the ``rgb`` fixture sets it again for the tests that use it, after
+# tests that switch to llvm_ad_spectral.
+mi.set_variant("llvm_ad_rgb")
+
 # Emitters keep reconstructed solids in a persistent cache (photometry.cache): the suite uses a
 # fresh one of its own, so it neither reads nor fills the user's.
 os.environ.setdefault("PHOTOMETRY_CACHE_DIR", tempfile.mkdtemp(prefix="photometry-test-cache-"))
@@ -60,7 +68,6 @@ def sources_reference():
 def fitted_solid(path, **settings):
     """A file's reconstructed solid with the given settings, fitted once per test session; the
     warnings its fit gave (not the reader's) are kept in ``solid.fit_warnings``."""
-    import photometry
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", photometry.PhotometryWarning)
         model = photometry.load(path)

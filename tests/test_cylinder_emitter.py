@@ -7,20 +7,17 @@ import math
 import numpy as np
 import pytest
 
-import emitters
 import mitsuba as mi
 from photometry.closed_forms import cylinder_end_factor, disk_parallel
 from conftest import SCENES
-from test_area_emitter import estimate, floor_scene, render
+from _sources import estimate, floor_scene, render
 
 R, ELL = 0.1, 1.0
 _KEEP = []
 
 
 @pytest.fixture(autouse=True)
-def rgb():
-    mi.set_variant("llvm_ad_rgb")
-    emitters.register()
+def scenes_dropped(rgb):
     yield
     _KEEP.clear()
 

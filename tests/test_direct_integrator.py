@@ -14,16 +14,12 @@ import mitsuba as mi
 import drjit as dr
 from conftest import SCENES
 from photometry.closed_forms import disk_parallel, lambert_polygon, occluded_rectangle
-from test_area_emitter import DISK, RECEIVERS, RECT, RECT_VERTS
+from _sources import DISK, RECEIVERS, RECT, RECT_VERTS
 
-mi.set_variant("llvm_ad_rgb")
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
-@pytest.fixture(autouse=True)
-def rgb():
-    mi.set_variant("llvm_ad_rgb")
-    emitters.register()
+pytestmark = pytest.mark.usefixtures("rgb")
 
 
 def receivers(points, normals):

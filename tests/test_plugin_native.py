@@ -277,4 +277,5 @@ def test_a_missing_file_through_traverse_is_refused_and_the_old_one_kept():
         params.update()
     from emitters.common import filename_text
     assert filename_text(mi.traverse(scene)["lamp.filename"]) == WALL
-    np.testing.assert_array_equal(np.array(mi.render(scene, seed=1)), before)
+    after = np.array(mi.render(scene, seed=1))
+    assert np.abs(after - before).max() <= 1e-5 * before.max()

@@ -12,15 +12,11 @@ import emitters
 import mitsuba as mi
 from conftest import SCENES, needs_real, real_path
 
-mi.set_variant("llvm_ad_rgb")
 RHO = 0.5
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
-@pytest.fixture(autouse=True)
-def rgb():
-    mi.set_variant("llvm_ad_rgb")
-    emitters.register()
+pytestmark = pytest.mark.usefixtures("rgb")
 
 
 def floor_scene(light, integrator=None, res=48, half=3.0, camera_height=6.0):

@@ -8,7 +8,6 @@ import os
 import numpy as np
 import pytest
 
-import emitters
 import mitsuba as mi
 from conftest import SCENES
 from emitters.regression import DESIGN_SCENES, statistics
@@ -19,10 +18,7 @@ with open(os.path.join(REFS, "tolerances.json")) as _f:
 NAMES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml") and f not in DESIGN_SCENES)
 
 
-@pytest.fixture(autouse=True)
-def rgb():
-    mi.set_variant("llvm_ad_rgb")
-    emitters.register()
+pytestmark = pytest.mark.usefixtures("rgb")
 
 
 def render(name, seed, **params):

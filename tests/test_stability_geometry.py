@@ -6,18 +6,15 @@ scales from 1e-6 to 1e6 in one scene. Each result is the exact value or a clear 
 import numpy as np
 import pytest
 
-import emitters
 import mitsuba as mi
 from photometry.closed_forms import disk_parallel, lambert_polygon
-from test_area_emitter import estimate
+from _sources import estimate
 
 _KEEP = []
 
 
 @pytest.fixture(autouse=True)
-def rgb():
-    mi.set_variant("llvm_ad_rgb")
-    emitters.register()
+def scenes_dropped(rgb):
     yield
     _KEEP.clear()
 
