@@ -125,7 +125,7 @@ def define(mi, dr):
                 return self.radiance.eval(si, active) * (self.scale * dr.maximum(cos_s, 0.0))
             candela = self.solid.evaluate(self._local(w))
             cap = dr.minimum(1.0, cos_s / self.grazing_cos)
-            value = self.intensity.eval(si, active) * (self.scale * self.color_norm * candela * cap / self.source._c(self.source.area))
+            value = self.intensity.eval(si, active) * (self.scale * self.color_norm * candela * cap / self.source.area)
             return dr.select(cos_s > 0, value, 0.0)
 
         def _radiance(self, si, w, cos_s, active):
@@ -154,7 +154,7 @@ def define(mi, dr):
             ok = mi.Bool(active) & inside & (cos_s > 0) & (dist > 0) & (area_pdf > 0)
             ds = dr.zeros(mi.DirectionSample3f)
             ds.p = p
-            ds.n = mi.Normal3f(src._vec(src.n))
+            ds.n = mi.Normal3f(*[float(c) for c in src.n])
             ds.uv = mi.Point2f(u, v)
             ds.time = it.time
             ds.pdf = dr.select(ok, area_pdf * dist * dist / cos_s, 0.0)
@@ -202,15 +202,15 @@ def define(mi, dr):
             u, v = self._sample_point(sample)
             ps = dr.zeros(mi.PositionSample3f)
             ps.p = src.point(u, v)
-            ps.n = mi.Normal3f(src._vec(src.n))
+            ps.n = mi.Normal3f(*[float(c) for c in src.n])
             ps.uv = mi.Point2f(u, v)
             ps.time = time
-            ps.pdf = src._c(1.0 / src.area)
+            ps.pdf = mi.Float(1.0 / src.area)
             ps.delta = mi.Bool(False)
-            return ps, dr.select(active, src._c(src.area), 0.0)
+            return ps, dr.select(active, mi.Float(src.area), 0.0)
 
         def pdf_position(self, ps, active=True):
-            return dr.select(active, self._geo()._c(1.0 / self._geo().area), 0.0)
+            return dr.select(active, mi.Float(1.0 / self._geo().area), 0.0)
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             src = self._geo()
@@ -221,7 +221,7 @@ def define(mi, dr):
             wavelengths, weight = texture.sample_spectrum(si, shifted(wavelength_sample), active)
             if self.luminaire is None:
                 local = mi.warp.square_to_cosine_hemisphere(direction_sample)
-                weight = weight * (self.scale * math.pi * src._c(src.area))
+                weight = weight * (self.scale * math.pi * src.area)
             else:
                 local, pdf = self.sampler.sample(direction_sample)
                 cos_s = local.z
@@ -244,7 +244,7 @@ def define(mi, dr):
             cos_s = dr.dot(w, src._vec(src.n))
             candela = self.solid.evaluate(self._local(w))
             radiance = candela * dr.minimum(1.0, cos_s / self.grazing_cos) / (
-                src._c(src.area) * dr.maximum(cos_s, self.grazing_cos))
+                src.area * dr.maximum(cos_s, self.grazing_cos))
             return wavelengths, weight * (self.scale * self.color_norm) * dr.select((norm2 > 0) & (cos_s > 0), radiance, 0.0)
 
         def bbox(self):

@@ -284,10 +284,9 @@ def from_frame(mi, dr, rows, v):
 
 
 def rotate(mi, dr, rows, w):
-    """rows · w for a Dr.Jit vector w and a 3×3 numpy matrix, whose entries enter the kernel as
-    data (opaque), so a rotated luminaire runs the same kernel."""
-    r = [[dr.opaque(mi.Float, float(rows[i, j])) for j in range(3)] for i in range(3)]
-    return mi.Vector3f(*[dr.fma(w.x, r[i][0], dr.fma(w.y, r[i][1], w.z * r[i][2])) for i in range(3)])
+    """rows · w for a Dr.Jit vector w and a constant 3×3 numpy matrix."""
+    return mi.Vector3f(*[dr.fma(w.x, float(rows[i, 0]), dr.fma(w.y, float(rows[i, 1]), w.z * float(rows[i, 2])))
+                         for i in range(3)])
 
 
 def offset_origin(mi, dr, p, n, d):

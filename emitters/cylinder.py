@@ -57,21 +57,18 @@ def define(mi, dr):
     TWO_PI = 2.0 * math.pi
 
     def vec(x):
-        # Opaque, not literals: a moved tube is new data for the same kernels.
-        return mi.Vector3f(*[dr.opaque(mi.Float, float(c)) for c in x])
+        return mi.Vector3f(*[float(c) for c in x])
 
     class Tube:
         """World geometry of the tube and its per-receiver bintree over (s, t) ∈ [0, 1]²."""
 
         def __init__(self, c0, A, e1, e2, settings, planar):
             self.c0, self.A = c0, A
-            length, radius = float(np.linalg.norm(A)), float(np.linalg.norm(e1))
-            self.a = A / length
-            self.e1 = e1 / radius
+            self.length = float(np.linalg.norm(A))
+            self.R = float(np.linalg.norm(e1))
+            self.a = A / self.length
+            self.e1 = e1 / self.R
             self.e2 = np.cross(self.a, self.e1)
-            self.radius = radius                                   # numpy-side (caps)
-            # Dr.Jit-side scalars, kernel data like the vectors above
-            self.length, self.R = dr.opaque(mi.Float, length), dr.opaque(mi.Float, radius)
             self.planar = planar
             # How s ∈ [0, 1] crosses the visible band: "beta", uniform in the angle the band
             # subtends at the receiver (sampling: the solid-angle density stays bounded at the
@@ -80,8 +77,8 @@ def define(mi, dr):
             self.threshold = settings["threshold_sr"]
             self.max_depth = settings["max_depth"]
             self.point_ratio = settings["point_ratio"]
-            self.size = max(2 * radius, length)
-            self.side_area = dr.opaque(mi.Float, TWO_PI * radius * length)
+            self.size = max(2 * self.R, self.length)
+            self.side_area = TWO_PI * self.R * self.length
 
         # -- per-receiver frame ----------------------------------------------------
         def context(self, r, nr):
@@ -276,9 +273,8 @@ def define(mi, dr):
                 self.cap_sources = []
                 if self.caps:
                     for center, normal in ((t.c0, -t.a), (t.c0 + t.A, t.a)):
-                        o = center - t.radius * (t.e1 + t.e2)
-                        side = 2 * t.radius
-                        self.cap_sources.append(PlanarSource(o, side * t.e1, side * t.e2, normal, disk=True,
+                        o = center - t.R * (t.e1 + t.e2)
+                        self.cap_sources.append(PlanarSource(o, 2 * t.R * t.e1, 2 * t.R * t.e2, normal, disk=True,
                                                              **self.settings))
             return self.tube
 
@@ -489,7 +485,7 @@ def define(mi, dr):
             return ps, dr.select(active, mi.Float(area), 0.0)
 
         def pdf_position(self, ps, active=True):
-            return dr.select(active, dr.rcp(self._geo().side_area), 0.0)
+            return dr.select(active, mi.Float(1.0 / self._geo().side_area), 0.0)
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             p, n, area = self._surface_point(spatial_sample, with_caps=bool(self.caps))

@@ -68,7 +68,7 @@ def define(mi, dr):
             self.rel = src._vec(src.o) - mi.Vector3f(si.p)
             self.h = src.height(si.p)
             self.U, self.V = src._vec(src.U), src._vec(src.V)
-            self.lenU, self.lenV = src._c(np.linalg.norm(src.U)), src._c(np.linalg.norm(src.V))
+            self.lenU, self.lenV = float(np.linalg.norm(src.U)), float(np.linalg.norm(src.V))
             sees = mi.Bool(False)
             for c in self.corners(0.0, 1.0, 0.0, 1.0):
                 sees |= dr.dot(self.n, c) > 0

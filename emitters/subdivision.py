@@ -124,15 +124,10 @@ class PlanarSource:
         if split not in SPLITS:
             raise PhotometryError(f"split must be one of {sorted(SPLITS)}, got {split!r}")
 
-    # -- geometry as kernel data ------------------------------------------------------
-    # Opaque, not literals: a moved shape is new data for the same kernels (no recompilation).
+    # -- constants as Dr.Jit literals ---------------------------------------------
     @staticmethod
     def _vec(x):
-        return mi.Vector3f(*[dr.opaque(mi.Float, float(c)) for c in x])
-
-    @staticmethod
-    def _c(x):
-        return dr.opaque(mi.Float, float(x))
+        return mi.Vector3f(*[float(c) for c in x])
 
     def point(self, u, v):
         """World point of parameters (u, v)."""
@@ -156,7 +151,7 @@ class PlanarSource:
         p11 = rel + E * a1 + F * b1
         p01 = rel + E * a0 + F * b1
         l00, l10, l11, l01 = dr.norm(p00), dr.norm(p10), dr.norm(p11), dr.norm(p01)
-        num = (a1 - a0) * (b1 - b0) * (self._c(self.N) * h)
+        num = (a1 - a0) * (b1 - b0) * (self.N * h)
         d00_11 = dr.dot(p00, p11)
         den1 = l00 * l10 * l11 + dr.dot(p00, p10) * l11 + d00_11 * l10 + dr.dot(p10, p11) * l00
         den2 = l00 * l11 * l01 + d00_11 * l01 + dr.dot(p00, p01) * l11 + dr.dot(p11, p01) * l00
@@ -170,7 +165,7 @@ class PlanarSource:
         m2 = dr.maximum(dr.squared_norm(dr.cross(w, F)) / (s * s), 1e-30)
         x0, x1 = s * b0 + wf, s * b1 + wf
         line = x1 * dr.rsqrt(x1 * x1 + m2) - x0 * dr.rsqrt(x0 * x0 + m2)
-        return self._c(self.N) * h / (s * m2) * line
+        return self.N * h / (s * m2) * line
 
     def _coverage(self, u0, u1, v0, v1):
         """Estimated fraction of the element inside the disk (1 for a rectangle), and
@@ -204,8 +199,8 @@ class PlanarSource:
 
     def is_leaf(self, rel, h, omega, u0, u1, v0, v1, depth):
         """An element is a point source when small in solid angle and in size."""
-        lu = (u1 - u0) * self._c(np.linalg.norm(self.U))
-        lv = (v1 - v0) * self._c(np.linalg.norm(self.V))
+        lu = (u1 - u0) * float(np.linalg.norm(self.U))
+        lv = (v1 - v0) * float(np.linalg.norm(self.V))
         c = rel + self._vec(self.U) * (0.5 * (u0 + u1)) + self._vec(self.V) * (0.5 * (v0 + v1))
         size = dr.maximum(lu, lv)
         small = size * self.point_ratio < dr.norm(c)
@@ -220,7 +215,7 @@ class PlanarSource:
         Returns (along_u, t, omega_lo, omega_hi, p_lo): the cut axis, the cut parameter,
         both halves' solid angles and the probability of the lower half."""
         U, V = self._vec(self.U), self._vec(self.V)
-        along_u = (u1 - u0) * self._c(np.linalg.norm(self.U)) >= (v1 - v0) * self._c(np.linalg.norm(self.V))
+        along_u = (u1 - u0) * float(np.linalg.norm(self.U)) >= (v1 - v0) * float(np.linalg.norm(self.V))
         E, F = dr.select(along_u, U, V), dr.select(along_u, V, U)
         a0, a1 = dr.select(along_u, u0, v0), dr.select(along_u, u1, v1)
         b0, b1 = dr.select(along_u, v0, u0), dr.select(along_u, v1, u1)
@@ -329,14 +324,14 @@ class PlanarSource:
         su, sv, fit = self._leaf_warp(r, nr, u0, u1, v0, v1, depth, x, y)
         u = dr.fma(u1 - u0, su, u0)
         v = dr.fma(v1 - v0, sv, v0)
-        density = fit / ((u1 - u0) * (v1 - v0) * self._c(self.N))
+        density = fit / ((u1 - u0) * (v1 - v0) * self.N)
         inside = mi.Bool(True)
         if self.disk:
             d = mi.warp.square_to_uniform_disk_concentric(mi.Point2f(x, y))
             whole = self.whole_disk(depth)
             u = dr.select(whole, 0.5 + 0.5 * d.x, u)
             v = dr.select(whole, 0.5 + 0.5 * d.y, v)
-            density = dr.select(whole, self._c(1.0 / self.area), density)
+            density = dr.select(whole, 1.0 / self.area, density)
             inside = self.inside(u, v)
         return u, v, density, inside
 
@@ -349,9 +344,9 @@ class PlanarSource:
         """Density per unit source area of the point (u, v) in the given leaf."""
         su = dr.clip((u - u0) / (u1 - u0), 0.0, 1.0)
         sv = dr.clip((v - v0) / (v1 - v0), 0.0, 1.0)
-        density = self._leaf_pdf(r, nr, u0, u1, v0, v1, depth, su, sv) / ((u1 - u0) * (v1 - v0) * self._c(self.N))
+        density = self._leaf_pdf(r, nr, u0, u1, v0, v1, depth, su, sv) / ((u1 - u0) * (v1 - v0) * self.N)
         if self.disk:
-            density = dr.select(self.whole_disk(depth), self._c(1.0 / self.area), density)
+            density = dr.select(self.whole_disk(depth), 1.0 / self.area, density)
         return density
 
     def inside(self, u, v):
