@@ -113,9 +113,8 @@ def luminaire(filename, props, settings=None, emitter=None):
     With ``emitter``, what a new ``filename`` needs later (``reload_file``) is kept on it."""
     tilt, settings = float(props.get("tilt_deg", 0.0)), settings or reconstruction_settings(props)
     if emitter is not None:
-        import mitsuba as mi
         emitter.file_options = (tilt, settings)
-        emitter.filename_bytes = filename_value(mi, filename)
+        emitter.filename_bytes = None        # made at first traverse: no Dr.Jit work while loading
     return load_luminaire(filename, tilt_deg=tilt, **settings)
 
 
@@ -135,6 +134,8 @@ def put_filename(emitter, callback):
     """``filename`` in ``traverse``, for a luminaire built from a file."""
     import mitsuba as mi
     if getattr(emitter, "luminaire", None) is not None:
+        if emitter.filename_bytes is None:
+            emitter.filename_bytes = filename_value(mi, emitter.filename)
         callback.put("filename", emitter.filename_bytes, mi.ParamFlags.NonDifferentiable)
 
 
@@ -142,7 +143,8 @@ def reload_file(emitter, plugin, keys):
     """After a ``filename`` edit: the luminaire of the new file, with the settings it was built
     with (resolved by Mitsuba's file resolver: absolute, or relative to the working directory
     and the resolver's paths). A missing or bad file is refused and the old one kept."""
-    if keys and "filename" not in keys or getattr(emitter, "luminaire", None) is None:
+    if keys and "filename" not in keys or getattr(emitter, "luminaire", None) is None \
+            or emitter.filename_bytes is None:
         return
     import mitsuba as mi
     name = filename_text(emitter.filename_bytes)

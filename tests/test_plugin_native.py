@@ -25,8 +25,14 @@ def point_scene(to_world, scale=1.0, **lamp):
         "lamp": dict({"type": "photometric_point", "filename": WALL, "scale": scale, "to_world": to_world}, **lamp)})
 
 
-def compiled_kernels(history):
-    return sum(1 for k in history if k.get("type") == dr.KernelType.JIT and not k.get("cache_hit", False))
+def compiled_kernels(history, wavefront=None):
+    """Kernels whose code this process had not run yet (compiled, or loaded from Dr.Jit's disk
+    cache, which an earlier run of the same scene fills and reports as a cache hit); with
+    ``wavefront``, only kernels of that size: the render's, not the one-element kernels that
+    store a new parameter value."""
+    return sum(1 for k in history if k.get("type") == dr.KernelType.JIT
+               and (not k.get("cache_hit", False) or k.get("cache_disk", False))
+               and (wavefront is None or k.get("size") == wavefront))
 
 
 def test_traverse_exposes_what_mitsuba_plugins_do():
@@ -49,7 +55,7 @@ def test_moving_and_aiming_a_point_luminaire_equals_a_fresh_load_without_recompi
         history = dr.kernel_history()
     finally:
         dr.set_flag(dr.JitFlag.KernelHistory, False)
-    assert compiled_kernels(history) == 0
+    assert compiled_kernels(history, wavefront=24 * 24 * 4) == 0
     fresh = np.array(mi.render(point_scene(target, 1.7), seed=1))
     assert np.abs(edited - fresh).max() <= 1e-5 * fresh.max()
     assert edited.mean() > 0
