@@ -261,11 +261,7 @@ def _illuminance(args):
     emitters.register()
     axis, offset = lux.parse_plane(args.plane)
     n, m = lux.parse_grid(args.grid)
-    try:
-        extent = [float(v) for v in args.extent.split(",")]
-        assert len(extent) == 4 and extent[0] < extent[1] and extent[2] < extent[3]
-    except (ValueError, AssertionError):
-        raise ValueError(f"--extent expects A0,A1,B0,B1 with A0 < A1 and B0 < B1, got {args.extent!r}") from None
+    extent = lux.parse_extent(args.extent)
     normal = [0.0, 0.0, 0.0]
     normal[axis] = 1.0
     if args.normal:
@@ -343,11 +339,7 @@ def _design(args):
     axis, offset = lux.parse_plane(args.plane)
     n, m = lux.parse_grid(args.grid)
     cn, cm = lux.parse_grid(args.check_grid) if args.check_grid else (2 * n, 2 * m)
-    try:
-        extent = [float(v) for v in args.extent.split(",")]
-        assert len(extent) == 4 and extent[0] < extent[1] and extent[2] < extent[3]
-    except (ValueError, AssertionError):
-        raise InputError(f"--extent expects A0,A1,B0,B1 with A0 < A1 and B0 < B1, got {args.extent!r}") from None
+    extent = lux.parse_extent(args.extent)
     vary = tuple(v for v in args.vary.replace(" ", "").split(",") if v)
     bounds = _parse_bounds(args.bounds)
     for kind in bounds:

@@ -145,10 +145,10 @@ class Requirement:
         return cost + self.weight * penalty
 
     def report(self, E):
-        E = np.asarray(E, dtype=np.float64)
-        mean = float(E.mean())
-        u0 = float(E.min() / mean) if mean > 0 else 0.0
-        return mean, u0
+        """(Ē, U₀) of illuminance values."""
+        from .illuminance import summary
+        s = summary(E)
+        return s["mean"], s["uniformity"]
 
 
 @dataclass
@@ -186,7 +186,8 @@ class Problem:
         self.spectral_samples = int(spectral_samples)
         self.rated = float(sum(f.lumens for f in self.fixtures))
         self.evaluations = 0
-        self.history = []
+        scaled = [v.hi for v in self.variables if v.kind == "scale"]
+        self.dim_hi = max(scaled) if scaled else None     # None: dimming is not varied
         self.u0 = self.unit(start or {})
         self._receivers = self._make_receivers(self.points)
 
@@ -196,8 +197,7 @@ class Problem:
         metres), or the scene as loaded (dimming 1, no tilt, no shift)."""
         u = np.zeros(len(self.variables))
         for i, v in enumerate(self.variables):
-            kind = v.kind.split("_")[0] if v.kind != "scale" else "scale"
-            kind = {"aim": "aim", "shift": "position"}.get(kind, kind)
+            kind = {"scale": "scale", "aim": "aim", "shift": "position"}[v.kind.split("_")[0]]
             value = start.get(kind, 1.0 if v.kind == "scale" else 0.0)
             u[i] = 0.0 if v.hi == v.lo else (np.clip(value, v.lo, v.hi) - v.lo) / (v.hi - v.lo)
         return u
@@ -270,8 +270,7 @@ class Problem:
             dr.enable_grad(x)
         flux = self._apply(x)
         E = self.illuminance()
-        scaled = [v for v in self.variables if v.kind == "scale"]
-        ctx = Context(dr, self.rated, self._dimming, max((v.hi for v in scaled), default=1.0), bool(scaled))
+        ctx = Context(dr, self.rated, self._dimming, self.dim_hi or 1.0, self.dim_hi is not None)
         value = objective(E, flux, ctx)
         grad = None
         if gradient:
@@ -287,10 +286,7 @@ class Problem:
         req = self.requirement
         dim, tilt, shift = self.physical(u)
         mean, u0 = req.report(E)
-        k = 1.0
-        if rescale and any(v.kind == "scale" for v in self.variables) and mean > 0:
-            hi = max(v.hi for v in self.variables if v.kind == "scale")
-            k = min(req.mean_lux / mean, hi / max(dim.max(), 1e-12))
+        k = self._rescaling(mean, dim) if rescale else 1.0
         dim_k = dim * k
         flux = float(sum(d * f.lumens for d, f in zip(dim_k, self.fixtures)))
         mean_k = mean * k
@@ -319,16 +315,19 @@ class Problem:
         dimming is varied, rescale it so that Ē there meets the target (within the bounds).
         Returns and records (Ē, U₀) there."""
         mean, u0 = self.verify(design, points)
-        scaled = [v for v in self.variables if v.kind == "scale"]
-        if scaled and mean > 0:
-            hi = max(v.hi for v in scaled)
-            k = min(self.requirement.mean_lux / mean, hi / max(design.dimming.max(), 1e-12))
-            design.dimming = design.dimming * k
-            design.flux *= k
-            design.mean = design.mean * k
-            mean *= k
-        design.checked = (mean, u0)
-        return mean, u0
+        k = self._rescaling(mean, design.dimming)
+        design.dimming = design.dimming * k
+        design.flux *= k
+        design.mean = design.mean * k
+        design.checked = (mean * k, u0)
+        return mean * k, u0
+
+    def _rescaling(self, mean, dimming):
+        """The common dimming factor that puts Ē on the target, no luminaire past its bound
+        (1 when dimming is not varied or there is no light)."""
+        if self.dim_hi is None or not mean > 0:
+            return 1.0
+        return min(self.requirement.mean_lux / mean, self.dim_hi / max(dimming.max(), 1e-12))
 
     def at(self, design):
         """Illuminance (numpy) at the receivers for a design, and the scene left set to it."""

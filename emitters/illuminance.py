@@ -28,6 +28,17 @@ def parse_grid(text):
     return n, m
 
 
+def parse_extent(text):
+    """``A0,A1,B0,B1`` (A0 < A1, B0 < B1) → the four floats."""
+    try:
+        extent = [float(v) for v in text.split(",")]
+    except ValueError:
+        extent = []
+    if len(extent) != 4 or not (extent[0] < extent[1] and extent[2] < extent[3]):
+        raise ValueError(f"--extent expects A0,A1,B0,B1 with A0 < A1 and B0 < B1, got {text!r}")
+    return extent
+
+
 def grid_points(axis, offset, extent, n, m):
     """Receiver points of the plane (n along its first in-plane axis, m along the second)
     and the two in-plane coordinate vectors."""
