@@ -54,8 +54,8 @@ PLUGIN = "photometric_area"
 
 
 def define(mi, dr):
-    from .common import (color_norm, load_emission, luminaire_frame, offset_origin, plugin_error, put_emission,
-                         reload_file, rotate, shares_luminaire, spectral_tools, subdivision_settings)
+    from .common import (color_norm, from_frame, load_emission, luminaire_frame, opaque_rows, offset_origin, plugin_error, put_emission,
+                         reload_file, shares_luminaire, spectral_tools, subdivision_settings, to_frame)
     from .subdivision import PlanarSource
 
     shifted = spectral_tools(mi, dr)
@@ -99,7 +99,7 @@ def define(mi, dr):
                         f"photometric area source has zero or invalid area (|U×V| = {np.linalg.norm(np.cross(U, V)):g})")
                 normal = np.linalg.inv(lin).T @ np.array([0.0, 0.0, 1.0])
                 self.source = PlanarSource(o, U, V, normal, disk=(kind == "Disk"), **self.settings)
-                self.frame_rows = luminaire_frame(lin)               # world → luminaire
+                self.frame_rows = opaque_rows(luminaire_frame(lin))       # world → luminaire
             return self.source
 
         # -- what photometric_direct walks (its public interface) ------------------------
@@ -114,10 +114,10 @@ def define(mi, dr):
             return self._radiance(si, w, cos_s, mi.Bool(True))
 
         def _local(self, w):
-            return rotate(mi, dr, self.frame_rows, w)
+            return to_frame(mi, dr, self.frame_rows, w)
 
         def _to_world(self, v):
-            return rotate(mi, dr, self.frame_rows.T, v)
+            return from_frame(mi, dr, self.frame_rows, v)
 
         def _radiance_cos(self, si, w, cos_s, active):
             """Radiance × cos θ toward unit world direction w (cos_s = cos θ at the source)."""
@@ -125,7 +125,7 @@ def define(mi, dr):
                 return self.radiance.eval(si, active) * (self.scale * dr.maximum(cos_s, 0.0))
             candela = self.solid.evaluate(self._local(w))
             cap = dr.minimum(1.0, cos_s / self.grazing_cos)
-            value = self.intensity.eval(si, active) * (self.scale * self.color_norm * candela * cap / self.source.area)
+            value = self.intensity.eval(si, active) * (self.scale * self.color_norm * candela * cap * self.source.jit.inv_area)
             return dr.select(cos_s > 0, value, 0.0)
 
         def _radiance(self, si, w, cos_s, active):
@@ -149,12 +149,12 @@ def define(mi, dr):
             d = mi.Vector3f(p - it.p)
             dist = dr.norm(d)
             w = d / dist
-            cos_s = -dr.dot(w, src._vec(src.n))
+            cos_s = -dr.dot(w, src.jit.n)
             area_pdf = prob * density
             ok = mi.Bool(active) & inside & (cos_s > 0) & (dist > 0) & (area_pdf > 0)
             ds = dr.zeros(mi.DirectionSample3f)
             ds.p = p
-            ds.n = mi.Normal3f(*[float(c) for c in src.n])
+            ds.n = mi.Normal3f(src.jit.n)
             ds.uv = mi.Point2f(u, v)
             ds.time = it.time
             ds.pdf = dr.select(ok, area_pdf * dist * dist / cos_s, 0.0)
@@ -172,14 +172,14 @@ def define(mi, dr):
             u0, u1, v0, v1, prob, depth, _ = src.descend(it.p, it.n, target_uv=(u, v), active=active)
             d = mi.Vector3f(ds.p - it.p)
             dist2 = dr.squared_norm(d)
-            cos_s = -dr.dot(d, src._vec(src.n)) * dr.rsqrt(dist2)
+            cos_s = -dr.dot(d, src.jit.n) * dr.rsqrt(dist2)
             pdf = prob * src.leaf_density(it.p, it.n, u0, u1, v0, v1, depth, u, v) * dist2 / cos_s
             ok = mi.Bool(active) & (cos_s > 0) & (src.height(it.p) > 0)
             return dr.select(ok, pdf, 0.0)
 
         def eval_direction(self, it, ds, active=True):
             src = self._geo()
-            cos_s = -dr.dot(ds.d, src._vec(src.n))
+            cos_s = -dr.dot(ds.d, src.jit.n)
             si = self._si(it.wavelengths, ds.p, ds.uv)
             return dr.select(active, self._radiance(si, -ds.d, cos_s, active), 0.0)
 
@@ -202,15 +202,15 @@ def define(mi, dr):
             u, v = self._sample_point(sample)
             ps = dr.zeros(mi.PositionSample3f)
             ps.p = src.point(u, v)
-            ps.n = mi.Normal3f(*[float(c) for c in src.n])
+            ps.n = mi.Normal3f(src.jit.n)
             ps.uv = mi.Point2f(u, v)
             ps.time = time
-            ps.pdf = mi.Float(1.0 / src.area)
+            ps.pdf = src.jit.inv_area
             ps.delta = mi.Bool(False)
-            return ps, dr.select(active, mi.Float(src.area), 0.0)
+            return ps, dr.select(active, src.jit.area, 0.0)
 
         def pdf_position(self, ps, active=True):
-            return dr.select(active, mi.Float(1.0 / self._geo().area), 0.0)
+            return dr.select(active, self._geo().jit.inv_area, 0.0)
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             src = self._geo()
@@ -221,7 +221,7 @@ def define(mi, dr):
             wavelengths, weight = texture.sample_spectrum(si, shifted(wavelength_sample), active)
             if self.luminaire is None:
                 local = mi.warp.square_to_cosine_hemisphere(direction_sample)
-                weight = weight * (self.scale * math.pi * src.area)
+                weight = weight * (self.scale * math.pi * src.jit.area)
             else:
                 local, pdf = self.sampler.sample(direction_sample)
                 cos_s = local.z
@@ -229,7 +229,7 @@ def define(mi, dr):
                 value = self.solid.evaluate(local) * cap * dr.select((pdf > 0) & (cos_s > 0), dr.rcp(pdf), 0.0)
                 weight = weight * (self.scale * self.color_norm * value)
             d = dr.normalize(self._to_world(local))
-            ray = mi.Ray3f(offset_origin(mi, dr, p, src._vec(src.n), d), d, time, wavelengths)
+            ray = mi.Ray3f(offset_origin(mi, dr, p, src.jit.n, d), d, time, wavelengths)
             return ray, dr.select(active, weight, 0.0)
 
         def sample_wavelengths(self, si, sample, active=True):
@@ -241,10 +241,10 @@ def define(mi, dr):
                 return wavelengths, weight * self.scale
             norm2 = dr.squared_norm(si.wi)
             w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))
-            cos_s = dr.dot(w, src._vec(src.n))
+            cos_s = dr.dot(w, src.jit.n)
             candela = self.solid.evaluate(self._local(w))
-            radiance = candela * dr.minimum(1.0, cos_s / self.grazing_cos) / (
-                src.area * dr.maximum(cos_s, self.grazing_cos))
+            radiance = candela * dr.minimum(1.0, cos_s / self.grazing_cos) * src.jit.inv_area / (
+                dr.maximum(cos_s, self.grazing_cos))
             return wavelengths, weight * (self.scale * self.color_norm) * dr.select((norm2 > 0) & (cos_s > 0), radiance, 0.0)
 
         def bbox(self):

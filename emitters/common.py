@@ -285,10 +285,12 @@ def from_frame(mi, dr, rows, v):
     return mi.Vector3f(rows[0] * v.x + rows[1] * v.y + rows[2] * v.z)
 
 
-def rotate(mi, dr, rows, w):
-    """rows · w for a Dr.Jit vector w and a constant 3×3 numpy matrix."""
-    return mi.Vector3f(*[dr.fma(w.x, float(rows[i, 0]), dr.fma(w.y, float(rows[i, 1]), w.z * float(rows[i, 2])))
-                         for i in range(3)])
+def opaque_rows(rows):
+    """The rows of a 3×3 numpy rotation as opaque Dr.Jit vectors (for ``to_frame`` /
+    ``from_frame``): kernels read them as data, so a rotated luminaire compiles nothing."""
+    import mitsuba as mi
+    import drjit as dr
+    return tuple(mi.Vector3f(*[dr.opaque(mi.Float, float(c)) for c in row]) for row in np.asarray(rows))
 
 
 def offset_origin(mi, dr, p, n, d):

@@ -41,7 +41,6 @@ import warnings
 
 import numpy as np
 
-import photometry
 
 
 PLUGIN = "photometric_cylinder"
@@ -49,15 +48,12 @@ PLUGIN = "photometric_cylinder"
 
 def define(mi, dr):
     from .common import (choice, color_norm, load_emission, reload_file, offset_origin, plugin_error, put_emission,
-                         reconstruction_settings, renamed, rotate, shares_luminaire, spectral_tools,
+                         reconstruction_settings, renamed, shares_luminaire, spectral_tools, to_frame, from_frame, opaque_rows,
                          subdivision_settings)
-    from .subdivision import PlanarSource, descend_bintree, normalised_fit
+    from .subdivision import PlanarSource, descend_bintree, normalised_fit, opaque_geometry
 
     shifted = spectral_tools(mi, dr)
     TWO_PI = 2.0 * math.pi
-
-    def vec(x):
-        return mi.Vector3f(*[float(c) for c in x])
 
     class Tube:
         """World geometry of the tube and its per-receiver bintree over (s, t) ∈ [0, 1]²."""
@@ -79,22 +75,25 @@ def define(mi, dr):
             self.point_ratio = settings["point_ratio"]
             self.size = max(2 * self.R, self.length)
             self.side_area = TWO_PI * self.R * self.length
+            # Dr.Jit's copy, kernel data (a moved tube runs the kernels already compiled)
+            self.jit = opaque_geometry(c0=c0, A=A, a=self.a, e1=self.e1, e2=self.e2, R=self.R, length=self.length,
+                                       side_area=self.side_area)
 
         # -- per-receiver frame ----------------------------------------------------
         def context(self, r, nr):
-            w = mi.Vector3f(r) - vec(self.c0)
-            axial = dr.dot(w, vec(self.a))
-            q = w - vec(self.a) * axial
+            w = mi.Vector3f(r) - self.jit.c0
+            axial = dr.dot(w, self.jit.a)
+            q = w - self.jit.a * axial
             rho = dr.norm(q)
-            phi_r = dr.atan2(dr.dot(q, vec(self.e2)), dr.dot(q, vec(self.e1)))
+            phi_r = dr.atan2(dr.dot(q, self.jit.e2), dr.dot(q, self.jit.e1))
             q_hat = q / dr.maximum(rho, 1e-30)
-            b_hat = dr.cross(vec(self.a), q_hat)
-            ratio = dr.minimum(self.R / dr.maximum(rho, 1e-30), 1.0)
+            b_hat = dr.cross(self.jit.a, q_hat)
+            ratio = dr.minimum(self.jit.R / dr.maximum(rho, 1e-30), 1.0)
             half = dr.safe_acos(ratio)
-            return {"r": mi.Vector3f(r), "nr": mi.Vector3f(nr), "rel": vec(self.c0) - mi.Vector3f(r),
+            return {"r": mi.Vector3f(r), "nr": mi.Vector3f(nr), "rel": self.jit.c0 - mi.Vector3f(r),
                     "phi0": phi_r - half, "half": half, "q_hat": q_hat, "b_hat": b_hat,
                     "rho": rho, "beta_max": dr.safe_asin(ratio),
-                    "outside": rho > self.R * (1 + 1e-6)}
+                    "outside": rho > self.jit.R * (1 + 1e-6)}
 
         def _beta_point(self, ctx, s):
             """Cross-section of the band at s (uniform in β, the angle at the receiver from the
@@ -102,28 +101,28 @@ def define(mi, dr):
             it in the cross-section, and sqrt(R² − ρ² sin² β) = R × its cosine there."""
             sb, cb = dr.sincos((2.0 * s - 1.0) * ctx["beta_max"])
             rho = ctx["rho"]
-            root = dr.safe_sqrt(dr.fma(-rho * rho, sb * sb, self.R * self.R))
-            tau = (rho - self.R) * (rho + self.R) / dr.maximum(rho * cb + root, 1e-30)   # near hit, no cancellation
+            root = dr.safe_sqrt(dr.fma(-rho * rho, sb * sb, self.jit.R * self.jit.R))
+            tau = (rho - self.jit.R) * (rho + self.jit.R) / dr.maximum(rho * cb + root, 1e-30)   # near hit, no cancellation
             x = ctx["q_hat"] * (rho - tau * cb) + ctx["b_hat"] * (tau * sb)
             return x, tau, root
 
         def jacobian(self, ctx, s):
             """|∂p/∂s| |∂p/∂t|: surface area per unit (s, t) at s."""
             if self.planar:
-                return mi.Float(2 * self.R * self.length)
+                return 2 * self.jit.R * self.jit.length
             if self.param == "phi":
-                return 2 * ctx["half"] * self.R * self.length
+                return 2 * ctx["half"] * self.jit.R * self.jit.length
             _, tau, root = self._beta_point(ctx, s)
-            return 2 * ctx["beta_max"] * tau * self.R / dr.maximum(root, 1e-30) * self.length
+            return 2 * ctx["beta_max"] * tau * self.jit.R / dr.maximum(root, 1e-30) * self.jit.length
 
         def parameter(self, ctx, local):
             """(s, t) of a surface point given relative to c0 (the inverse of ``point``)."""
-            t = dr.dot(local, vec(self.a)) / self.length
-            x = local - vec(self.a) * dr.dot(local, vec(self.a))
+            t = dr.dot(local, self.jit.a) / self.jit.length
+            x = local - self.jit.a * dr.dot(local, self.jit.a)
             if self.param == "phi":
                 # The angle from the band's centre, wrapped to [−π, π): a point a rounding error
                 # outside an edge stays at that edge.
-                phi = dr.atan2(dr.dot(x, vec(self.e2)), dr.dot(x, vec(self.e1)))
+                phi = dr.atan2(dr.dot(x, self.jit.e2), dr.dot(x, self.jit.e1))
                 off = phi - (ctx["phi0"] + ctx["half"])
                 off = off - TWO_PI * dr.floor(off / TWO_PI + 0.5)
                 s = (off + ctx["half"]) / dr.maximum(2 * ctx["half"], 1e-30)
@@ -136,18 +135,18 @@ def define(mi, dr):
         def point(self, ctx, s, t):
             """Surface point (relative to the receiver) and its normal."""
             if self.planar:
-                return (ctx["rel"] + vec(self.A) * t + ctx["b_hat"] * ((2 * s - 1) * self.R)), ctx["q_hat"]
+                return (ctx["rel"] + self.jit.A * t + ctx["b_hat"] * ((2 * s - 1) * self.jit.R)), ctx["q_hat"]
             if self.param == "beta":
                 x, _, _ = self._beta_point(ctx, s)
-                return ctx["rel"] + vec(self.A) * t + x, x / self.R
+                return ctx["rel"] + self.jit.A * t + x, x / self.jit.R
             phi = ctx["phi0"] + 2 * ctx["half"] * s
             sn, cs = dr.sincos(phi)
-            normal = vec(self.e1) * cs + vec(self.e2) * sn
-            return ctx["rel"] + vec(self.A) * t + normal * self.R, normal
+            normal = self.jit.e1 * cs + self.jit.e2 * sn
+            return ctx["rel"] + self.jit.A * t + normal * self.jit.R, normal
 
         def leaf_area(self, ctx, s0, s1, t0, t1):
-            width = 2 * self.R if self.planar else 2 * ctx["half"] * self.R
-            return width * (s1 - s0) * self.length * (t1 - t0)
+            width = 2 * self.jit.R if self.planar else 2 * ctx["half"] * self.jit.R
+            return width * (s1 - s0) * self.jit.length * (t1 - t0)
 
         def _chord(self, ctx, s0, s1, t0, t1):
             return [self.point(ctx, s, t)[0] for s, t in ((s0, t0), (s1, t0), (s1, t1), (s0, t1))]
@@ -175,7 +174,7 @@ def define(mi, dr):
 
         def is_leaf(self, ctx, omega, s0, s1, t0, t1, depth):
             p = self._chord(ctx, s0, s1, t0, t1)
-            size = dr.maximum(dr.norm(p[1] - p[0]), self.length * (t1 - t0))
+            size = dr.maximum(dr.norm(p[1] - p[0]), self.jit.length * (t1 - t0))
             c, _ = self.point(ctx, 0.5 * (s0 + s1), 0.5 * (t0 + t1))
             small = size * self.point_ratio < dr.norm(c)
             return (depth >= self.max_depth) | ((depth == 0) & small) | (small & (omega < self.threshold))
@@ -189,7 +188,7 @@ def define(mi, dr):
 
             def split(omega, s0, s1, t0, t1):
                 p = self._chord(ctx, s0, s1, t0, t1)
-                along_s = dr.norm(p[1] - p[0]) >= self.length * (t1 - t0)
+                along_s = dr.norm(p[1] - p[0]) >= self.jit.length * (t1 - t0)
                 cut = dr.select(along_s, 0.5 * (s0 + s1), 0.5 * (t0 + t1))
                 lo = (s0, dr.select(along_s, cut, s1), t0, dr.select(along_s, t1, cut))
                 hi = (dr.select(along_s, cut, s0), s1, dr.select(along_s, t0, cut), t1)
@@ -269,7 +268,7 @@ def define(mi, dr):
                                                         "no shear)")
                 self.tube = Tube(m[:3, 3], A, e1, e2, self.settings, self.mode == "planar")
                 t = self.tube
-                self.frame_rows = np.stack([t.a, np.cross(t.e1, t.a), t.e1])     # world → luminaire
+                self.frame_rows = opaque_rows(np.stack([t.a, np.cross(t.e1, t.a), t.e1]))     # world → luminaire
                 self.cap_sources = []
                 if self.caps:
                     for center, normal in ((t.c0, -t.a), (t.c0 + t.A, t.a)):
@@ -292,18 +291,18 @@ def define(mi, dr):
         # -- radiance ----------------------------------------------------------------
         def _projected_area(self, w):
             t = self.tube
-            cos_psi = dr.dot(w, vec(t.a))
+            cos_psi = dr.dot(w, t.jit.a)
             sin_psi = dr.safe_sqrt(1.0 - cos_psi * cos_psi)
-            side = 2 * t.R * t.length * dr.maximum(sin_psi, self.grazing_cos)
+            side = 2 * t.jit.R * t.jit.length * dr.maximum(sin_psi, self.grazing_cos)
             if self.caps:
-                side = 2 * t.R * t.length * sin_psi + math.pi * t.R * t.R * dr.abs(cos_psi)
+                side = 2 * t.jit.R * t.jit.length * sin_psi + math.pi * t.jit.R * t.jit.R * dr.abs(cos_psi)
             return side
 
         def _radiance(self, si, w, active):
             """Radiance toward the unit world direction w (the same over the whole tube)."""
             if self.luminaire is None:
                 return self.radiance.eval(si, active) * self.scale
-            candela = self.solid.evaluate(rotate(mi, dr, self.frame_rows, w))
+            candela = self.solid.evaluate(to_frame(mi, dr, self.frame_rows, w))
             return self.intensity.eval(si, active) * (self.scale * self.color_norm * candela / self._projected_area(w))
 
         def _si(self, wavelengths):
@@ -334,8 +333,8 @@ def define(mi, dr):
                 rel = d * lam
             local = rel - ctx["rel"]
             if t.planar:
-                tt = dr.dot(local, vec(t.a)) / t.length
-                s = 0.5 * (dr.dot(local, ctx["b_hat"]) / t.R + 1.0)
+                tt = dr.dot(local, t.jit.a) / t.jit.length
+                s = 0.5 * (dr.dot(local, ctx["b_hat"]) / t.jit.R + 1.0)
             else:
                 s, tt = t.parameter(ctx, local)
             s0, s1, t0, t1, prob, depth, _, _ = t.descend(ctx, target=(s, tt))
@@ -355,7 +354,7 @@ def define(mi, dr):
             zero, one = mi.Float(0.0), mi.Float(1.0)
             weights = [dr.select(ctx["outside"], t.weight(ctx, om, zero, one, zero, one), 0.0)]
             for cap in self.cap_sources:
-                rel = cap._vec(cap.o) - mi.Vector3f(it.p)
+                rel = cap.jit.o - mi.Vector3f(it.p)
                 h = cap.height(it.p)
                 omega = cap.root_solid_angle(rel, h) * (math.pi / 4)
                 zero, one = mi.Float(0.0), mi.Float(1.0)
@@ -388,7 +387,7 @@ def define(mi, dr):
                     cap_rel = mi.Vector3f(cap.point(u, v) - it.p)
                     share = p_c0 if k == 0 else 1.0 - p_side - p_c0
                     rel = dr.select(chosen, cap_rel, rel)
-                    normal = dr.select(chosen, cap._vec(cap.n), normal)
+                    normal = dr.select(chosen, cap.jit.n, normal)
                     density = dr.select(chosen, dr.select(inside, prob * dens * share, 0.0), density)
                     is_cap |= chosen
             dist = dr.norm(rel)
@@ -415,12 +414,12 @@ def define(mi, dr):
         def _tube_hit(self, p, w, fallback):
             """Distance along w from p to the tube's surface (planar mode's shadow-ray end)."""
             t = self.tube
-            o = mi.Vector3f(p) - vec(t.c0)
-            o_perp = o - vec(t.a) * dr.dot(o, vec(t.a))
-            w_perp = w - vec(t.a) * dr.dot(w, vec(t.a))
+            o = mi.Vector3f(p) - t.jit.c0
+            o_perp = o - t.jit.a * dr.dot(o, t.jit.a)
+            w_perp = w - t.jit.a * dr.dot(w, t.jit.a)
             A = dr.squared_norm(w_perp)
             B = dr.dot(o_perp, w_perp)
-            C = dr.squared_norm(o_perp) - t.R * t.R
+            C = dr.squared_norm(o_perp) - t.jit.R * t.jit.R
             disc = B * B - A * C
             hit = (-B - dr.safe_sqrt(disc)) / dr.maximum(A, 1e-30)
             return dr.select((disc > 0) & (hit > 0) & (hit < fallback), hit, fallback)
@@ -441,8 +440,8 @@ def define(mi, dr):
                 cos_s = dr.abs(dr.dot(w, ctx["q_hat"]))
             else:
                 local = rel - ctx["rel"]
-                radial = local - vec(t.a) * dr.dot(local, vec(t.a))
-                cos_s = -dr.dot(w, radial / t.R)
+                radial = local - t.jit.a * dr.dot(local, t.jit.a)
+                cos_s = -dr.dot(w, radial / t.jit.R)
             ok = mi.Bool(active) & ctx["outside"] & (cos_s > 0)
             return dr.select(ok, density * dist2 / dr.maximum(cos_s, 1e-30), 0.0)
 
@@ -458,34 +457,34 @@ def define(mi, dr):
         def _surface_point(self, sample, with_caps):
             """A point uniform by area on the side (and the caps), its normal, and the area."""
             t = self._geo()
-            area = t.side_area + (2 * math.pi * t.R * t.R if with_caps else 0.0)
+            area = t.jit.side_area + (2 * math.pi * t.jit.R * t.jit.R if with_caps else 0.0)
             x = mi.Float(sample.x)
             phi = TWO_PI * mi.Float(sample.y)
             sn, cs = dr.sincos(phi)
-            radial = vec(t.e1) * cs + vec(t.e2) * sn
+            radial = t.jit.e1 * cs + t.jit.e2 * sn
             if not with_caps:
-                return mi.Point3f(vec(t.c0) + vec(t.A) * x + radial * t.R), radial, area
-            side_share = t.side_area / area
+                return mi.Point3f(t.jit.c0 + t.jit.A * x + radial * t.jit.R), radial, area
+            side_share = t.jit.side_area / area
             on_side = x < side_share
             xs = x / side_share
             xc = (x - side_share) / (1 - side_share)
             top = xc >= 0.5
-            rr = t.R * dr.sqrt(dr.select(top, 2 * xc - 1, 2 * xc))
-            p_side = vec(t.c0) + vec(t.A) * xs + radial * t.R
-            p_cap = vec(t.c0) + vec(t.A) * dr.select(top, 1.0, 0.0) + radial * rr
-            n_cap = vec(t.a) * dr.select(top, 1.0, -1.0)
+            rr = t.jit.R * dr.sqrt(dr.select(top, 2 * xc - 1, 2 * xc))
+            p_side = t.jit.c0 + t.jit.A * xs + radial * t.jit.R
+            p_cap = t.jit.c0 + t.jit.A * dr.select(top, 1.0, 0.0) + radial * rr
+            n_cap = t.jit.a * dr.select(top, 1.0, -1.0)
             return (mi.Point3f(dr.select(on_side, p_side, p_cap)), dr.select(on_side, radial, n_cap), area)
 
         def sample_position(self, time, sample, active=True):
             p, n, area = self._surface_point(sample, with_caps=False)      # what the camera can see
             ps = dr.zeros(mi.PositionSample3f)
             ps.p, ps.n, ps.time = p, mi.Normal3f(n), time
-            ps.pdf = mi.Float(1.0 / area)
+            ps.pdf = dr.rcp(area)
             ps.delta = mi.Bool(False)
-            return ps, dr.select(active, mi.Float(area), 0.0)
+            return ps, dr.select(active, area, 0.0)
 
         def pdf_position(self, ps, active=True):
-            return dr.select(active, mi.Float(1.0 / self._geo().side_area), 0.0)
+            return dr.select(active, dr.rcp(self._geo().jit.side_area), 0.0)
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             p, n, area = self._surface_point(spatial_sample, with_caps=bool(self.caps))
@@ -497,7 +496,7 @@ def define(mi, dr):
                 weight = weight * (self.scale * math.pi * area)
             else:
                 local, pdf = self.sampler.sample(direction_sample)
-                d = dr.normalize(rotate(mi, dr, self.frame_rows.T, local))
+                d = dr.normalize(from_frame(mi, dr, self.frame_rows, local))
                 cos_s = dr.dot(d, n)
                 candela = self.solid.evaluate(local)
                 value = candela / self._projected_area(d) * dr.maximum(cos_s, 0.0) * area
@@ -513,7 +512,7 @@ def define(mi, dr):
                 return wavelengths, weight * self.scale
             norm2 = dr.squared_norm(si.wi)
             w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))
-            candela = self.solid.evaluate(rotate(mi, dr, self.frame_rows, w))
+            candela = self.solid.evaluate(to_frame(mi, dr, self.frame_rows, w))
             return wavelengths, weight * (self.scale * self.color_norm) * dr.select(norm2 > 0, candela / self._projected_area(w), 0.0)
 
         def bbox(self):

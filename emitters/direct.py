@@ -41,7 +41,6 @@ ray for it; leaves whose five rays agree are not refined; a far source is one le
 
 import math
 
-import numpy as np
 
 import photometry
 
@@ -65,10 +64,10 @@ def define(mi, dr):
         def __init__(self, src, si, leaf_mode, radiance):
             self.src, self.leaf_mode, self.radiance = src, leaf_mode, radiance
             self.n = mi.Vector3f(si.n)
-            self.rel = src._vec(src.o) - mi.Vector3f(si.p)
+            self.rel = src.jit.o - mi.Vector3f(si.p)
             self.h = src.height(si.p)
-            self.U, self.V = src._vec(src.U), src._vec(src.V)
-            self.lenU, self.lenV = float(np.linalg.norm(src.U)), float(np.linalg.norm(src.V))
+            self.U, self.V = src.jit.U, src.jit.V
+            self.lenU, self.lenV = src.jit.lenU, src.jit.lenV
             sees = mi.Bool(False)
             for c in self.corners(0.0, 1.0, 0.0, 1.0):
                 sees |= dr.dot(self.n, c) > 0
@@ -97,7 +96,7 @@ def define(mi, dr):
             return cover > 0
 
         def cos_source(self, u0, u1, v0, v1, w):
-            return -dr.dot(w, self.src._vec(self.src.n))
+            return -dr.dot(w, self.src.jit.n)
 
         def geometric(self, u0, u1, v0, v1, w, cos_s):
             """Projected solid angle of the leaf (exact), or the published point form."""
@@ -150,7 +149,7 @@ def define(mi, dr):
 
         def along_u(self, u0, u1, v0, v1):
             p = self.corners(u0, u1, v0, v1)
-            return (dr.norm(p[1] - p[0]) >= self.tube.length * (v1 - v0)) | (self._span(u0, u1) > self.MAX_SPAN)
+            return (dr.norm(p[1] - p[0]) >= self.tube.jit.length * (v1 - v0)) | (self._span(u0, u1) > self.MAX_SPAN)
 
         def present(self, u0, u1, v0, v1):
             return mi.Bool(True)

@@ -17,12 +17,23 @@ receiver height times the element area: exact in float32, no cancelling corner s
 """
 
 import math
+import types
 
 import drjit as dr
 import mitsuba as mi
 import numpy as np
 
 from photometry import PhotometryError
+
+
+def opaque_geometry(**values):
+    """Numpy 3-vectors and scalars as opaque Dr.Jit ``Vector3f`` / ``Float`` (one namespace)."""
+    def one(x):
+        x = np.asarray(x, dtype=np.float64)
+        if x.ndim:
+            return mi.Vector3f(*[dr.opaque(mi.Float, float(c)) for c in x])
+        return dr.opaque(mi.Float, float(x))
+    return types.SimpleNamespace(**{k: one(v) for k, v in values.items()})
 
 
 # "solid_angle" is the published cut (both halves subtend the same solid angle: three
@@ -112,6 +123,7 @@ class PlanarSource:
         self.point_ratio = float(point_ratio)
         self.newton_steps = SPLITS[split]
         self.cos_floor = float(cos_floor)
+        self._jit = None
 
     @staticmethod
     def check_settings(threshold_sr=0.02, max_depth=20, point_ratio=5.0, split="midpoint"):
@@ -124,23 +136,30 @@ class PlanarSource:
         if split not in SPLITS:
             raise PhotometryError(f"split must be one of {sorted(SPLITS)}, got {split!r}")
 
-    # -- constants as Dr.Jit literals ---------------------------------------------
-    @staticmethod
-    def _vec(x):
-        return mi.Vector3f(*[float(c) for c in x])
+    # -- geometry as Dr.Jit data ---------------------------------------------------
+    @property
+    def jit(self):
+        """The geometry as opaque Dr.Jit values, made once per source: kernels read it as
+        data, so a moved shape runs the kernels already compiled (literals would make each
+        position, and each of N luminaires, a kernel of its own)."""
+        if self._jit is None:
+            self._jit = opaque_geometry(o=self.o, U=self.U, V=self.V, n=self.n, U_dual=self.U_dual,
+                                        V_dual=self.V_dual, N=self.N, area=self.area, inv_area=1.0 / self.area,
+                                        lenU=np.linalg.norm(self.U), lenV=np.linalg.norm(self.V))
+        return self._jit
 
     def point(self, u, v):
         """World point of parameters (u, v)."""
-        return mi.Point3f(self._vec(self.o) + self._vec(self.U) * u + self._vec(self.V) * v)
+        return mi.Point3f(self.jit.o + self.jit.U * u + self.jit.V * v)
 
     def uv(self, p):
         """Parameters (u, v) of a world point in the source plane."""
-        d = mi.Vector3f(p) - self._vec(self.o)
-        return dr.dot(d, self._vec(self.U_dual)), dr.dot(d, self._vec(self.V_dual))
+        d = mi.Vector3f(p) - self.jit.o
+        return dr.dot(d, self.jit.U_dual), dr.dot(d, self.jit.V_dual)
 
     def height(self, r):
         """Signed distance of receivers r above the source plane (emitting side > 0)."""
-        return dr.dot(mi.Vector3f(r) - self._vec(self.o), self._vec(self.n))
+        return dr.dot(mi.Vector3f(r) - self.jit.o, self.jit.n)
 
     # -- geometry of one element --------------------------------------------------
     def _solid_angle(self, rel, E, F, a0, a1, b0, b1, h):
@@ -151,7 +170,7 @@ class PlanarSource:
         p11 = rel + E * a1 + F * b1
         p01 = rel + E * a0 + F * b1
         l00, l10, l11, l01 = dr.norm(p00), dr.norm(p10), dr.norm(p11), dr.norm(p01)
-        num = (a1 - a0) * (b1 - b0) * (self.N * h)
+        num = (a1 - a0) * (b1 - b0) * (self.jit.N * h)
         d00_11 = dr.dot(p00, p11)
         den1 = l00 * l10 * l11 + dr.dot(p00, p10) * l11 + d00_11 * l10 + dr.dot(p10, p11) * l00
         den2 = l00 * l11 * l01 + d00_11 * l01 + dr.dot(p00, p01) * l11 + dr.dot(p11, p01) * l00
@@ -165,7 +184,7 @@ class PlanarSource:
         m2 = dr.maximum(dr.squared_norm(dr.cross(w, F)) / (s * s), 1e-30)
         x0, x1 = s * b0 + wf, s * b1 + wf
         line = x1 * dr.rsqrt(x1 * x1 + m2) - x0 * dr.rsqrt(x0 * x0 + m2)
-        return self.N * h / (s * m2) * line
+        return self.jit.N * h / (s * m2) * line
 
     def _coverage(self, u0, u1, v0, v1):
         """Estimated fraction of the element inside the disk (1 for a rectangle), and
@@ -185,9 +204,9 @@ class PlanarSource:
 
     def _weight(self, rel, nr, omega, u0, u1, v0, v1):
         """Estimated contribution of an element: Ω · (bound on the receiver cosine) · coverage."""
-        c = rel + self._vec(self.U) * (0.5 * (u0 + u1)) + self._vec(self.V) * (0.5 * (v0 + v1))
+        c = rel + self.jit.U * (0.5 * (u0 + u1)) + self.jit.V * (0.5 * (v0 + v1))
         dist = dr.norm(c)
-        half_diag = 0.5 * dr.norm(self._vec(self.U) * (u1 - u0) + self._vec(self.V) * (v1 - v0))
+        half_diag = 0.5 * dr.norm(self.jit.U * (u1 - u0) + self.jit.V * (v1 - v0))
         cos_c = dr.dot(nr, c) / dist
         # Partly behind the receiver's plane: keep a share bounded by the angular radius,
         # so every element that may contribute keeps a positive probability.
@@ -199,9 +218,9 @@ class PlanarSource:
 
     def is_leaf(self, rel, h, omega, u0, u1, v0, v1, depth):
         """An element is a point source when small in solid angle and in size."""
-        lu = (u1 - u0) * float(np.linalg.norm(self.U))
-        lv = (v1 - v0) * float(np.linalg.norm(self.V))
-        c = rel + self._vec(self.U) * (0.5 * (u0 + u1)) + self._vec(self.V) * (0.5 * (v0 + v1))
+        lu = (u1 - u0) * self.jit.lenU
+        lv = (v1 - v0) * self.jit.lenV
+        c = rel + self.jit.U * (0.5 * (u0 + u1)) + self.jit.V * (0.5 * (v0 + v1))
         size = dr.maximum(lu, lv)
         small = size * self.point_ratio < dr.norm(c)
         _, partial = self._coverage(u0, u1, v0, v1)
@@ -214,8 +233,8 @@ class PlanarSource:
 
         Returns (along_u, t, omega_lo, omega_hi, p_lo): the cut axis, the cut parameter,
         both halves' solid angles and the probability of the lower half."""
-        U, V = self._vec(self.U), self._vec(self.V)
-        along_u = (u1 - u0) * float(np.linalg.norm(self.U)) >= (v1 - v0) * float(np.linalg.norm(self.V))
+        U, V = self.jit.U, self.jit.V
+        along_u = (u1 - u0) * self.jit.lenU >= (v1 - v0) * self.jit.lenV
         E, F = dr.select(along_u, U, V), dr.select(along_u, V, U)
         a0, a1 = dr.select(along_u, u0, v0), dr.select(along_u, u1, v1)
         b0, b1 = dr.select(along_u, v0, u0), dr.select(along_u, v1, u1)
@@ -241,7 +260,7 @@ class PlanarSource:
         return along_u, t, omega_lo, omega_hi, p_lo
 
     def root_solid_angle(self, rel, h):
-        U, V = self._vec(self.U), self._vec(self.V)
+        U, V = self.jit.U, self.jit.V
         return self._solid_angle(rel, U, V, 0.0, 1.0, 0.0, 1.0, h)
 
     # -- the descent -----------------------------------------------------------------
@@ -251,7 +270,7 @@ class PlanarSource:
         With ``xi`` (two uniform numbers, reused level by level) the child is drawn by
         its probability; with ``target_uv`` the walk follows the leaf holding that
         point. Returns (u0, u1, v0, v1, prob, depth, xi)."""
-        rel = self._vec(self.o) - mi.Vector3f(r)
+        rel = self.jit.o - mi.Vector3f(r)
         h = self.height(r)
         nr = mi.Vector3f(nr)
         zero, one = mi.Float(0.0), mi.Float(1.0)
@@ -273,8 +292,8 @@ class PlanarSource:
     def _corner_density(self, r, nr, u0, u1, v0, v1):
         """The Lambertian integrand per unit area, h·cos α / d³, at the leaf's corners,
         floored at a tenth of their maximum so the density stays positive everywhere."""
-        rel = self._vec(self.o) - mi.Vector3f(r)
-        U, V = self._vec(self.U), self._vec(self.V)
+        rel = self.jit.o - mi.Vector3f(r)
+        U, V = self.jit.U, self.jit.V
         nr = mi.Vector3f(nr)
         has_normal = dr.squared_norm(nr) > 0
         values = []
@@ -324,14 +343,14 @@ class PlanarSource:
         su, sv, fit = self._leaf_warp(r, nr, u0, u1, v0, v1, depth, x, y)
         u = dr.fma(u1 - u0, su, u0)
         v = dr.fma(v1 - v0, sv, v0)
-        density = fit / ((u1 - u0) * (v1 - v0) * self.N)
+        density = fit / ((u1 - u0) * (v1 - v0) * self.jit.N)
         inside = mi.Bool(True)
         if self.disk:
             d = mi.warp.square_to_uniform_disk_concentric(mi.Point2f(x, y))
             whole = self.whole_disk(depth)
             u = dr.select(whole, 0.5 + 0.5 * d.x, u)
             v = dr.select(whole, 0.5 + 0.5 * d.y, v)
-            density = dr.select(whole, 1.0 / self.area, density)
+            density = dr.select(whole, self.jit.inv_area, density)
             inside = self.inside(u, v)
         return u, v, density, inside
 
@@ -344,9 +363,9 @@ class PlanarSource:
         """Density per unit source area of the point (u, v) in the given leaf."""
         su = dr.clip((u - u0) / (u1 - u0), 0.0, 1.0)
         sv = dr.clip((v - v0) / (v1 - v0), 0.0, 1.0)
-        density = self._leaf_pdf(r, nr, u0, u1, v0, v1, depth, su, sv) / ((u1 - u0) * (v1 - v0) * self.N)
+        density = self._leaf_pdf(r, nr, u0, u1, v0, v1, depth, su, sv) / ((u1 - u0) * (v1 - v0) * self.jit.N)
         if self.disk:
-            density = dr.select(self.whole_disk(depth), 1.0 / self.area, density)
+            density = dr.select(self.whole_disk(depth), self.jit.inv_area, density)
         return density
 
     def inside(self, u, v):

@@ -267,7 +267,7 @@ def test_solid_angle_split_halves_the_solid_angle():
     src = source_scene("rectangle", RECT, {"type": "photometric_area", "radiance": 1.0,
                                            "split": "solid_angle"}).emitters()[0]._geo()
     r = mi.Point3f([0.0, 0.45, -0.3], [0.0, 0.0, 0.2], [0.9, 0.5, 0.0])     # 0.1, 0.5, 1 below the source
-    rel = src._vec(src.o) - mi.Vector3f(r)
+    rel = src.jit.o - mi.Vector3f(r)
     h = src.height(r)
     omega = src.root_solid_angle(rel, h)
     _, _, lo, hi, _ = src.split(rel, h, mi.Vector3f(0, 0, 1), omega, mi.Float(0), mi.Float(1), mi.Float(0), mi.Float(1))

@@ -142,14 +142,21 @@ def surface_scene(kind, shape_to_world):
      lambda: T().translate([0.5, -0.2, 1.2]).rotate([1, 0, 0], 170).scale(0.3)),
     ("tube", lambda: T().translate([-0.5, 0, 1.5]).rotate([0, 1, 0], 90).scale([0.03, 0.03, 1.0]),
      lambda: T().translate([-0.3, 0.4, 1.3]).rotate([0, 1, 0], 90).scale([0.03, 0.03, 1.0]))])
-def test_moving_the_shape_of_a_surface_luminaire_equals_a_fresh_load(kind, before, after):
+def test_moving_the_shape_of_a_surface_luminaire_equals_a_fresh_load_without_recompiling(kind, before, after):
     scene = surface_scene(kind, before())
     params = mi.traverse(scene)
     mi.render(scene, seed=1)
-    params["lamp.to_world"] = type(params["lamp.to_world"])(after())
-    params["lamp.emitter.scale"] = 2.0
-    params.update()
-    edited = np.array(mi.render(scene, seed=1))
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()
+        params["lamp.to_world"] = type(params["lamp.to_world"])(after())
+        params["lamp.emitter.scale"] = 2.0
+        params.update()
+        edited = np.array(mi.render(scene, seed=1))
+        history = dr.kernel_history()
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert compiled_kernels(history, wavefront=24 * 24 * 4) == 0
     fresh_scene = surface_scene(kind, after())
     fresh_params = mi.traverse(fresh_scene)
     fresh_params["lamp.emitter.scale"] = 2.0
