@@ -1,18 +1,19 @@
 """``photometric_array``: many point luminaires as one Mitsuba emitter, the luminaire of each light
-sample chosen by importance.
+sample chosen by importance through a light tree.
 
 Mitsuba picks one emitter per light sample uniformly (or by ``sampling_weight``), whatever the
 shading point: under 48 luminaires a desk mostly samples luminaires across the room that add
-nothing. An array holds its luminaires as members and picks member i with probability
+nothing. An array holds its luminaires as members and picks one per light sample by its bounded
+contribution at the shading point, descending a light tree (``emitters.lighttree``): O(log N)
+nodes per sample, each bounding its luminaires' positions, nadir directions, emission cones
+(from each file's solid) and peak intensities. The chosen member's contribution is divided by its
+exact probability (the product along the tree path; unbiased: every member that can light a
+point keeps a non-zero probability), which is also reported as the sample's ``pdf`` so ``prb``
+scales its gradients alike. Light tracing picks members in proportion to their flux.
 
-    pᵢ = wᵢ / Σⱼ wⱼ,  wᵢ = Yᵢ Iᵢ(ωᵢ) / dᵢ² · (max(n·ωᵢ, 0) + ε)
-
-at the shading point (Yᵢ the luminance of the member's colour × scale; n the receiver's normal,
-ε = 0.05 so lights behind a surface keep a chance, for two-sided and transmitting BSDFs; no
-normal, as in a medium: the cosine factor is 1): the unoccluded illuminance each member gives
-there. The estimator returns the chosen member's contribution over pᵢ (unbiased for any w > 0
-where the member contributes), and reports pᵢ as the sample's ``pdf`` so ``prb`` scales its
-gradients alike. Light tracing picks members in proportion to their flux.
+The members' poses, dimming and colours are stored as Dr.Jit arrays (rebuilt when a member is
+edited) and read by index, so a render traces one member evaluation per distinct file and
+colour, not one per luminaire: the traced code and the per-sample cost do not grow with N.
 
 Parameters
 ----------
@@ -20,9 +21,12 @@ nested ``photometric_point`` emitters
     The members, each with its own file, scale, intensity and to_world. XML:
     ``<emitter type="photometric_array"><emitter type="photometric_point" id="a">…</emitter>…``;
     dict: ``{"type": "photometric_array", "a": {"type": "photometric_point", …}, …}``. Edited
-    through ``mi.traverse`` under the array's name (``lamps.a.to_world``, ``lamps.a.scale``).
-selection : string, default "importance"
-    ``"importance"`` (above) or ``"uniform"`` (each member 1/N, for comparison).
+    through ``mi.traverse`` under the array's name (``lamps.a.to_world``, ``lamps.a.scale``);
+    their scale and pose stay differentiable.
+selection : string, default "tree"
+    ``"tree"`` (above); ``"exact"``: pᵢ ∝ Yᵢ Iᵢ(ωᵢ)/dᵢ² · (max(n·ωᵢ, 0) + 0.05), the unoccluded
+    illuminance of every member at the shading point (the best choice without visibility, at
+    O(N) per sample); ``"uniform"``: 1/N (for comparison).
 
 ``photometric_direct`` sums every member, as it does separate luminaires.
 """
@@ -34,13 +38,38 @@ COS_FLOOR = 0.05
 
 
 def define(mi, dr):
-    from .common import LUMA, choice, plugin_error, texture_luminance
+    from .common import LUMA, choice, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
+    from .lighttree import build, define as define_tree, profile
+
+    LightTree = define_tree(mi, dr)
+    shifted = spectral_tools(mi, dr)
+    profiles = {}                     # id(solid) → (solid, its γ profile), once per file and process
+
+    def solid_profile(solid):
+        if solid is None:
+            return profile(None)
+        if id(solid) not in profiles:
+            profiles[id(solid)] = (solid, profile(solid))
+        return profiles[id(solid)][1]
+
+    def texture_signature(texture):
+        """What tells two constant emission textures apart: their class and parameter values."""
+        values = []
+        for key, value in mi.traverse(texture).items():
+            values.append((key, tuple(np.round(np.array(dr.detach(value), dtype=np.float64).ravel(), 7))))
+        return type(texture).__name__, texture.class_name(), tuple(sorted(values))
+
+    def concat(values):
+        return values[0] if len(values) == 1 else dr.concat(values)
 
     class PhotometricArray(mi.Emitter):
         def __init__(self, props):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.DeltaPosition
-            self.selection = choice(props, PLUGIN, "selection", ("importance", "uniform"), "importance")
+            self.selection = choice(props, PLUGIN, "selection", ("tree", "exact", "uniform"), "tree")
+            self.cluster = props.get("cluster", 4)
+            if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
+                raise plugin_error(PLUGIN, "cluster", f"must be an integer in 1..64, got {self.cluster!r}")
             self.members, self.names = [], []
             for key in props.keys():
                 value = props.get(key)
@@ -55,7 +84,88 @@ def define(mi, dr):
                     self.names.append(value.id() if value.id() and key.startswith("_") else key)
             if not self.members:
                 raise plugin_error(PLUGIN, "members", "needs at least one nested photometric_point emitter")
-            self._flux = None
+            self._build()
+
+        # -- the members as Dr.Jit arrays ---------------------------------------------------
+        def _build(self):
+            """Positions, frames, dimming and kind (file and colour) of every member as Dr.Jit
+            arrays read by index (differentiable in the members' scale and pose), the flux
+            distribution for light tracing, and the light tree."""
+            ems = self.members
+            self.position = mi.Point3f(*[concat([em.position[c] for em in ems]) for c in range(3)])
+            self.rows = tuple(mi.Vector3f(*[concat([em.rows[r][c] for em in ems]) for c in range(3)])
+                              for r in range(3))
+            self.factor = concat([mi.Float(em.scale * em.color_norm) for em in ems])
+            keys, self.kinds, kind_of = {}, [], []
+            for em in ems:
+                key = (id(em.solid) if em.luminaire is not None else None, texture_signature(em.intensity))
+                if key not in keys:
+                    keys[key] = len(self.kinds)
+                    self.kinds.append(em)             # a representative: its solid, sampler, texture
+                kind_of.append(keys[key])
+            self.kind = mi.UInt32(np.array(kind_of, dtype=np.uint32))
+            dr.make_opaque(self.position, *self.rows, self.factor, self.kind)
+            flux = self.fluxes()
+            self.flux_distribution = mi.DiscreteDistribution(
+                mi.Float((flux if flux.sum() > 0 else np.ones(len(ems))).astype(np.float32)))
+            self.tree = None
+            if self.selection == "tree":
+                luminance = np.array([self._luminance(em) for em in ems])
+                pos = np.array([[float(dr.detach(em.position[c])[0]) for c in range(3)] for em in ems])
+                axes = np.array([[float(dr.detach(em.rows[2][c])[0]) for c in range(3)] for em in ems])
+                self.tree = LightTree(build(pos, axes, luminance, [solid_profile(em.solid) for em in ems],
+                                            cluster=self.cluster))
+
+        def _luminance(self, em):
+            """Y of a member's colour × scale × colour norm (candela per unit candela of its file)."""
+            factor = float(np.array(dr.detach(em.scale * em.color_norm)).ravel()[0])
+            return max(texture_luminance(mi, dr, em.intensity) * factor, 0.0)
+
+        def fluxes(self):
+            """Lumens of each member (numpy), for light tracing's choice."""
+            out = [(4.0 * np.pi if em.luminaire is None else em.solid.flux()) * self._luminance(em)
+                   for em in self.members]
+            return np.maximum(np.array(out, dtype=np.float64), 0.0)
+
+        def _by_kind(self, index, active, value):
+            """``value(member, on)`` of the kind of each lane's member (one evaluation per file
+            and colour, selected per lane)."""
+            if len(self.kinds) == 1:
+                return value(self.kinds[0], active)
+            kind = dr.gather(mi.UInt32, self.kind, index, active)
+            out = None
+            for k, em in enumerate(self.kinds):
+                on = active & (kind == k)
+                v = value(em, on)
+                out = v if out is None else tuple(_select(on, a, b) for a, b in zip(v, out))
+            return out
+
+        @staticmethod
+        def _candela(em, local):
+            return mi.Float(1.0) if em.luminaire is None else em.solid.evaluate(local)
+
+        def _emission(self, it, index, given_d, active):
+            """Member ``index``'s position, unit direction to it, squared distance and what it
+            gives at ``it`` (as its own eval_direction: Y·I/d², with the cosine ratio that keeps
+            prb's position gradients, when the direction ``given_d`` is not ours)."""
+            p = dr.gather(mi.Point3f, self.position, index, active)
+            rows = [dr.gather(mi.Vector3f, r, index, active) for r in self.rows]
+            d = mi.Vector3f(p - it.p)
+            dist2 = dr.squared_norm(d)
+            inv_dist = dr.rsqrt(dr.maximum(dist2, 1e-30))
+            w = d * inv_dist
+            local = to_frame(mi, dr, rows, -w)
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.wavelengths = it.wavelengths
+            spectrum, candela = self._by_kind(index, active, lambda em, on: (em.intensity.eval(si, on),
+                                                                             self._candela(em, local)))
+            factor = dr.gather(mi.Float, self.factor, index, active)
+            value = spectrum * (factor * candela * inv_dist * inv_dist)
+            if given_d is not None:
+                n = mi.Vector3f(it.n)
+                cos_given = dr.dot(n, given_d)
+                value *= dr.select(dr.abs(cos_given) > 1e-6, dr.dot(n, w) / cos_given, 1.0)
+            return p, w, dist2, dr.select(active & (dist2 > 0), value, 0.0)
 
         # -- what photometric_direct walks -------------------------------------------------
         walk_kind = "array"
@@ -64,79 +174,87 @@ def define(mi, dr):
             return list(self.members)
 
         # -- selection -------------------------------------------------------------------
-        def _luminance(self, em):
-            """Y of a member's colour × scale × colour norm (candela per unit candela of its file)."""
-            factor = float(np.array(dr.detach(em.scale * em.color_norm)).ravel()[0])
-            return max(texture_luminance(mi, dr, em.intensity) * factor, 0.0)
-
-        def fluxes(self):
-            """Lumens of each member (numpy), for light tracing's choice."""
-            if self._flux is None:
-                out = []
-                for em in self.members:
-                    lm = 4.0 * np.pi if em.luminaire is None else em.solid.flux()
-                    out.append(lm * self._luminance(em))
-                self._flux = np.maximum(np.array(out, dtype=np.float64), 0.0)
-            return self._flux
-
-        def _contributions(self, it, active):
-            """Per member: position, unit direction to it, distance, its spectral contribution
-            (what its eval_direction gives) and its selection weight at ``it``."""
+        def _weight(self, it, index, active):
+            """A member's exact selection weight at ``it``: the luminance it gives there × (the
+            receiver cosine + ε); and its emission (``_emission``'s tuple)."""
+            emission = self._emission(it, index, None, active)
             n = mi.Vector3f(it.n)
-            has_normal = dr.squared_norm(n) > 0
-            out = []
-            for em in self.members:
-                p = em.walk_position()
-                d = mi.Vector3f(p - it.p)
-                dist = dr.norm(d)
-                w = d * dr.select(dist > 0, dr.rcp(dist), 0.0)
-                ds = dr.zeros(mi.DirectionSample3f)
-                ds.p, ds.d, ds.dist = p, w, dist
-                value = em.eval_direction(it, ds, active)
-                if self.selection == "uniform":
-                    weight = mi.Float(1.0)
-                else:
-                    cos = dr.select(has_normal, dr.maximum(dr.dot(n, w), 0.0) + COS_FLOOR, 1.0)
-                    weight = dr.detach(_luma(value)) * cos
-                out.append((p, w, dist, value, weight))
-            return out
+            cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, emission[1]), 0.0) + COS_FLOOR, 1.0)
+            return dr.select(active, dr.detach(_luma(emission[3])) * cos, 0.0), emission
+
+        @staticmethod
+        def _pick(u, weights, present=None):
+            """Slot ∝ weight for uniforms u (uniform among present slots where all weigh 0):
+            (slot, its probability)."""
+            total = sum(weights[1:], weights[0])
+            if present is None:
+                present = [mi.Bool(True)] * len(weights)
+            count = sum((mi.Float(dr.select(q, 1.0, 0.0)) for q in present[1:]), mi.Float(dr.select(present[0], 1.0, 0.0)))
+            flat = total <= 0
+            target = u * dr.select(flat, count, total)
+            cum, slot, weight, found = mi.Float(0.0), mi.UInt32(0), weights[0], mi.Bool(False)
+            for j, (k, q) in enumerate(zip(weights, present)):
+                k = dr.select(flat, dr.select(q, 1.0, 0.0), k)
+                cum += k
+                hit = ~found & (target < cum) & (k > 0)
+                slot = dr.select(hit, mi.UInt32(j), slot)
+                weight = dr.select(hit, k, weight)
+                found |= hit
+            return slot, dr.select(flat, dr.rcp(dr.maximum(count, 1.0)), weight / dr.maximum(total, 1e-38))
+
+        def _choose(self, it, u, active):
+            """A member for each lane, its probability and, where known, its emission."""
+            n_members = len(self.members)
+            if self.selection == "uniform":
+                return mi.UInt32(dr.minimum(u * n_members, n_members - 1)), mi.Float(1.0 / n_members), None
+            if self.selection == "exact":
+                weights = [self._weight(it, mi.UInt32(i), active)[0] for i in range(n_members)]
+                slot, prob = self._pick(u, weights)
+                return slot, prob, None
+            node, u, prob = self.tree.sample(it.p, it.n, u, active)
+            found = [self.tree.members(node, mi.UInt32(j), active) for j in range(self.cluster)]
+            parts = [self._weight(it, index, present) for index, present in found]
+            slot, share = self._pick(u, [w for w, _ in parts], [present for _, present in found])
+            index, emission = found[0][0], parts[0][1]
+            for j in range(1, self.cluster):
+                on = slot == j
+                index = dr.select(on, found[j][0], index)
+                emission = tuple(dr.select(on, a, b) for a, b in zip(parts[j][1], emission))
+            return index, prob * share, emission
 
         def selection_pdfs(self, it, active=True):
             """Probability of each member at ``it`` (a list of Dr.Jit floats)."""
-            parts = self._contributions(it, active)
-            total = sum((c[4] for c in parts), mi.Float(0.0))
-            inv = dr.select(total > 0, dr.rcp(total), 0.0)
-            return [c[4] * inv for c in parts]
+            n_members = len(self.members)
+            if self.selection == "uniform":
+                return [mi.Float(1.0 / n_members)] * n_members
+            if self.selection == "exact":
+                weights = [self._weight(it, mi.UInt32(i), active)[0] for i in range(n_members)]
+                total = sum(weights[1:], weights[0])
+                return [k * dr.select(total > 0, dr.rcp(total), 0.0) for k in weights]
+            out = [None] * n_members
+            tree = self.tree.numpy
+            for node, prob in self.tree.leaf_probabilities(it.p, it.n).items():
+                members = tree["order"][tree["first"][node]:tree["first"][node] + tree["count"][node]]
+                weights = [self._weight(it, mi.UInt32(int(i)), active)[0] for i in members]
+                total = sum(weights[1:], weights[0])
+                for i, k in zip(members, weights):
+                    out[int(i)] = prob * dr.select(total > 0, k / dr.maximum(total, 1e-38), 1.0 / len(members))
+            return out
 
+        # -- direct sampling -------------------------------------------------------------
         def sample_direction(self, it, sample, active=True):
-            parts = self._contributions(it, active)
-            total = sum((c[4] for c in parts), mi.Float(0.0))
-            target = sample.x * total
-            cum = mi.Float(0.0)
-            found = mi.Bool(False)
-            last = len(parts) - 1
-            p, w, dist, value = parts[last][:4]
-            weight, index = parts[last][4], mi.UInt32(last)
-            for i, (pi, wi, di, vi, ki) in enumerate(parts[:-1]):
-                cum += ki
-                hit = ~found & (target < cum) & (ki > 0)
-                p = dr.select(hit, pi, p)
-                w = dr.select(hit, wi, w)
-                dist = dr.select(hit, di, dist)
-                value = dr.select(hit, vi, value)
-                weight = dr.select(hit, ki, weight)
-                index = dr.select(hit, mi.UInt32(i), index)
-                found |= hit
-            pdf = dr.select(total > 0, weight / total, 0.0)
+            index, prob, emission = self._choose(it, sample.x, active)
+            p, w, dist2, value = emission if emission is not None else self._emission(it, index, None, active)
+            dist = dr.sqrt(dist2)
             ds = dr.zeros(mi.DirectionSample3f)
             ds.p, ds.d, ds.dist = p, dr.select(dist > 0, w, mi.Vector3f(0.0, 0.0, 1.0)), dist
             ds.n = mi.Normal3f(0.0)
             ds.uv = mi.Point2f(mi.Float(index), 0.0)
             ds.time = it.time
-            ds.pdf = dr.select(pdf > 0, pdf, 1.0)
+            ds.pdf = dr.select(prob > 0, prob, 1.0)
             ds.delta = mi.Bool(True)
             ds.emitter = mi.EmitterPtr(self)
-            ok = active & (pdf > 0) & (dist > 0)
+            ok = active & (prob > 0) & (dist > 0)
             return ds, dr.select(ok, value * dr.rcp(ds.pdf), 0.0)
 
         def _member_index(self, ds):
@@ -145,53 +263,45 @@ def define(mi, dr):
         def eval_direction(self, it, ds, active=True):
             """The contribution of the member a direction sample chose (``ds.uv.x``), without
             its selection probability (as a single luminaire's)."""
-            index = self._member_index(ds)
-            result = dr.zeros(mi.Spectrum, dr.width(it.p))
-            for i, em in enumerate(self.members):
-                on = active & (index == i)
-                result = dr.select(on, em.eval_direction(it, ds, on), result)
-            return result
+            return self._emission(it, self._member_index(ds), ds.d, active)[3]
 
         def pdf_direction(self, it, ds, active=True):
             return mi.Float(0.0)
 
-        def _pick_by_flux(self, u):
-            """A member index ∝ flux for a uniform u, its probability and the rescaled u."""
-            flux = self.fluxes()
-            total = float(flux.sum())
-            cdf = np.cumsum(flux) / total if total > 0 else np.linspace(1.0 / len(flux), 1.0, len(flux))
-            prob = np.diff(np.concatenate([[0.0], cdf]))
-            index = mi.UInt32(len(flux) - 1)
-            found = mi.Bool(False)
-            for i in range(len(flux) - 1):
-                hit = ~found & (u < float(cdf[i]))
-                index = dr.select(hit, mi.UInt32(i), index)
-                found |= hit
-            p = dr.gather(mi.Float, mi.Float(prob), index)
-            lo = dr.gather(mi.Float, mi.Float(np.concatenate([[0.0], cdf[:-1]])), index)
-            return index, p, dr.clip((u - lo) * dr.select(p > 0, dr.rcp(p), 0.0), 0.0, 1.0 - 1e-7)
+        # -- emission sampling (light tracing) -----------------------------------------------
+        def _pick_by_flux(self, u, active):
+            """A member ∝ flux for uniforms u: index, probability, rescaled u."""
+            index, u, pmf = self.flux_distribution.sample_reuse_pmf(u, active)
+            return index, pmf, u
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
-            index, p, u = self._pick_by_flux(spatial_sample.x)
-            ray, weight = None, None
-            for i, em in enumerate(self.members):
-                on = active & (index == i)
-                r, wt = em.sample_ray(time, wavelength_sample, mi.Point2f(u, spatial_sample.y), direction_sample, on)
-                ray = r if ray is None else dr.select(on, r, ray)
-                weight = wt if weight is None else dr.select(on, wt, weight)
-            return ray, dr.select(active & (p > 0), weight * dr.select(p > 0, dr.rcp(p), 0.0), 0.0)
+            index, pmf, _ = self._pick_by_flux(spatial_sample.x, active)
+            si = dr.zeros(mi.SurfaceInteraction3f)
+
+            def emit(em, on):
+                wavelengths, weight = em.intensity.sample_spectrum(si, shifted(wavelength_sample), on)
+                if em.luminaire is None:
+                    return wavelengths, weight * (4.0 * np.pi), mi.warp.square_to_uniform_sphere(direction_sample)
+                local, pdf = em.sampler.sample(direction_sample)
+                inv_pdf = dr.select(pdf > 0, dr.rcp(pdf), 0.0)
+                return wavelengths, weight * (em.solid.evaluate(local) * inv_pdf), local
+            wavelengths, weight, local = self._by_kind(index, active, emit)
+            rows = [dr.gather(mi.Vector3f, r, index, active) for r in self.rows]
+            d = dr.normalize(from_frame(mi, dr, rows, local))
+            ray = mi.Ray3f(dr.gather(mi.Point3f, self.position, index, active), d, time, wavelengths)
+            factor = dr.gather(mi.Float, self.factor, index, active)
+            return ray, dr.select(active & (pmf > 0), weight * (factor / dr.maximum(pmf, 1e-38)), 0.0)
 
         def sample_position(self, time, sample, active=True):
-            index, p, _ = self._pick_by_flux(sample.x)
+            index, pmf, _ = self._pick_by_flux(sample.x, active)
             ps = dr.zeros(mi.PositionSample3f)
-            for i, em in enumerate(self.members):
-                ps.p = dr.select(index == i, em.walk_position(), ps.p)
+            ps.p = dr.gather(mi.Point3f, self.position, index, active)
             ps.n = mi.Normal3f(0.0)
             ps.uv = mi.Point2f(mi.Float(index), 0.0)
             ps.time = time
-            ps.pdf = p
+            ps.pdf = pmf
             ps.delta = mi.Bool(True)
-            return ps, dr.select(p > 0, dr.rcp(p), 0.0)
+            return ps, dr.select(pmf > 0, dr.rcp(pmf), 0.0)
 
         def pdf_position(self, ps, active=True):
             return mi.Float(0.0)
@@ -201,20 +311,25 @@ def define(mi, dr):
 
         def sample_wavelengths(self, si, sample, active=True):
             """Wavelengths and the intensity towards ``si.wi`` of the member at ``si.p`` (light
-            tracing's connection from a member's position to the sensor)."""
-            best, wavelengths, weight = None, None, None
-            for em in self.members:
-                d2 = dr.squared_norm(mi.Vector3f(em.walk_position() - si.p))
-                wl, wt = em.sample_wavelengths(si, sample, active)
+            tracing's connection from a member's position to the sensor): the nearest member."""
+            best, index = None, mi.UInt32(0)
+            for i in range(len(self.members)):
+                p = dr.gather(mi.Point3f, self.position, mi.UInt32(i))
+                d2 = dr.squared_norm(mi.Vector3f(p - si.p))
                 if best is None:
-                    best, wavelengths, weight = d2, wl, wt
+                    best = d2
                 else:
                     closer = d2 < best
                     best = dr.select(closer, d2, best)
-                    if mi.is_spectral:
-                        wavelengths = dr.select(closer, wl, wavelengths)
-                    weight = dr.select(closer, wt, weight)
-            return wavelengths, weight
+                    index = dr.select(closer, mi.UInt32(i), index)
+            rows = [dr.gather(mi.Vector3f, r, index, active) for r in self.rows]
+            norm2 = dr.squared_norm(si.wi)
+
+            def emit(em, on):
+                wavelengths, weight = em.intensity.sample_spectrum(si, shifted(sample), on)
+                return wavelengths, weight * dr.select(norm2 > 0, self._candela(em, to_frame(mi, dr, rows, si.wi)), 1.0)
+            wavelengths, weight = self._by_kind(index, active, emit)
+            return wavelengths, weight * dr.gather(mi.Float, self.factor, index, active)
 
         def bbox(self):
             box = mi.ScalarBoundingBox3f()
@@ -229,11 +344,15 @@ def define(mi, dr):
                 callback.put(name, em, mi.ParamFlags.Differentiable)
 
         def parameters_changed(self, keys):
-            self._flux = None
+            self._build()
             super().parameters_changed(keys)
 
         def to_string(self):
-            return f"PhotometricArray[members={len(self.members)}, selection={self.selection}]"
+            return f"PhotometricArray[members={len(self.members)}, kinds={len(self.kinds)}, selection={self.selection}]"
+
+    def _select(mask, a, b):
+        # RGB variants' wavelengths are an empty Color0f, which select does not take
+        return a if dr.size_v(a) == 0 else dr.select(mask, a, b)
 
     def _luma(value):
         if mi.is_rgb:

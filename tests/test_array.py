@@ -32,7 +32,7 @@ def members(n=6):
     return out
 
 
-def scene(array, res=32, lamps=None):
+def scene(array, res=32, lamps=None, **options):
     base = {"type": "scene",
             "sensor": {"type": "perspective", "to_world": T().look_at(origin=[0, -6, 5], target=[0, 0, 0], up=[0, 0, 1]),
                        "film": {"type": "hdrfilm", "width": res, "height": res, "rfilter": {"type": "box"}}},
@@ -40,7 +40,7 @@ def scene(array, res=32, lamps=None):
             "box": {"type": "cube", "to_world": T().translate([0.5, 0.0, 0.5]).scale(0.5)}}
     lamps = lamps or members()
     if array:
-        base["lamps"] = dict({"type": "photometric_array"}, **lamps)
+        base["lamps"] = dict({"type": "photometric_array"}, **options, **lamps)
     else:
         base.update(lamps)
     return mi.load_dict(base)
@@ -59,14 +59,18 @@ def test_an_array_is_one_emitter_and_the_same_light_as_its_members():
     np.testing.assert_allclose(b, a, rtol=1e-6, atol=1e-6 * a.max())
 
 
-def test_importance_selection_is_unbiased_and_beats_uniform_selection():
+@pytest.mark.parametrize("options,gain", [({}, 3.0), ({"cluster": 1}, 2.0), ({"selection": "exact"}, 3.0)])
+def test_importance_selection_is_unbiased_and_beats_uniform_selection(options, gain):
     """Mitsuba's direct integrator, 16 seeds × 16 spp, against photometric_direct's noise-free
     image at the same seed and spp (the same pixel positions, so what differs is the light
     sampling alone): the array's mean difference within 3 standard errors of zero, and its MSE
-    several times lower than the six separate luminaires' (Mitsuba's uniform choice)."""
+    several times lower than the six separate luminaires' (Mitsuba's uniform choice). A tree of
+    single-luminaire leaves estimates each file by its largest intensity over C at each γ, which
+    these strongly asymmetric, yawed wall-washers defeat in part (measured: 2.4× lower MSE; with
+    leaves of 4, whose luminaires are chosen by their exact illuminance, ≥ 3×)."""
     out = {}
     for array in (False, True):
-        s = scene(array)
+        s = scene(array, **(options if array else {}))
         diffs, errs = [], []
         for k in range(16):
             img = render(s, {"type": "direct"}, 16, seed=k)
@@ -76,7 +80,7 @@ def test_importance_selection_is_unbiased_and_beats_uniform_selection():
         out[array] = (np.mean(diffs), np.std(diffs, ddof=1) / 4.0, np.mean(errs), ref.mean())
     bias, se, mse, level = out[True]
     assert abs(bias) <= 3 * se + 1e-5 * level, out
-    assert out[False][2] > 3.0 * mse, out
+    assert out[False][2] > gain * mse, out
 
 
 def test_light_tracing_through_an_array_matches_path_tracing():
@@ -87,8 +91,8 @@ def test_light_tracing_through_an_array_matches_path_tracing():
     assert abs(light.mean() / path.mean() - 1) < 0.02
 
 
-def independent_probabilities(s, p, n):
-    """float64 selection probabilities at p with normal n: Y·I(ω)/d²·(max(n·ω, 0) + 0.05), I from
+def independent_weights(s, p, n):
+    """float64 exact selection weights at p with normal n: Y·I(ω)/d²·(max(n·ω, 0) + 0.05), I from
     each member's solid (numpy), Y its scale × colour norm."""
     em = s.emitters()[0]
     from photometry.solid import evaluate_many
@@ -106,13 +110,39 @@ def independent_probabilities(s, p, n):
         from emitters.common import texture_luminance
         y *= texture_luminance(mi, dr, m.intensity)
         w.append(y * cd / dist ** 2 * (max(np.dot(n, d / dist), 0.0) + 0.05))
-    w = np.array(w)
-    return w / w.sum()
+    return np.array(w)
 
 
-def test_selection_probabilities_pass_chi2_and_equal_a_float64_computation():
+def independent_probabilities(s, p, n):
+    """float64 probabilities of the array's selection: exact (the weights normalised) or the
+    tree's (the product of float64 child importances along each leaf's path, times the exact
+    share inside the leaf)."""
+    em = s.emitters()[0]
+    w = independent_weights(s, p, n)
+    if em.selection == "exact":
+        return w / w.sum()
+    from emitters.lighttree import importance_numpy
+    tree = em.tree.numpy
+    probs = np.zeros(len(w))
+    for path in tree["leaves"]:
+        prob = 1.0
+        for node, nxt in zip(path[:-1], path[1:]):
+            left = tree["child"][node]
+            a, b = (importance_numpy(tree, c, p, n) for c in (left, left + 1))
+            prob *= a / (a + b) if nxt == left else b / (a + b)
+        leaf = path[-1]
+        members = tree["order"][tree["first"][leaf]:tree["first"][leaf] + tree["count"][leaf]]
+        probs[members] = prob * w[members] / w[members].sum()
+    return probs
+
+
+@pytest.mark.parametrize("options", [{"selection": "exact"}, {"selection": "tree", "cluster": 1},
+                                     {"selection": "tree", "cluster": 2}, {"selection": "tree"}])
+def test_selection_probabilities_pass_chi2_and_equal_a_float64_computation(options):
+    """Exact selection, and the light tree with leaves of one luminaire (three levels here), of
+    two, and of four (its default)."""
     from mitsuba.chi2 import ChiSquareTest, LineDomain
-    s = scene(True)
+    s = scene(True, **options)
     em = s.emitters()[0]
     n_members = len(em.members)
     p, n = np.array([0.4, -0.3, 0.0]), np.array([0.0, 0.0, 1.0])
@@ -174,9 +204,10 @@ def test_an_array_loads_from_xml(tmp_path):
     ({}, "needs at least one nested photometric_point"),
     ({"x": {"type": "point"}}, "must be a photometric_point emitter"),
     ({"selection": "best"}, "must be one of"),
+    ({"cluster": 0}, "parameter 'cluster' must be an integer in 1..64"),
 ])
 def test_construction_errors_name_the_plugin_and_the_parameter(extra, message):
-    lamps = {} if "selection" not in extra else {"a": {"type": "photometric_point", "filename": WALL}}
+    lamps = {} if not extra or "x" in extra else {"a": {"type": "photometric_point", "filename": WALL}}
     with pytest.raises(Exception, match=message) as info:
         mi.load_dict({"type": "scene", "lamps": dict({"type": "photometric_array"}, **lamps, **extra)})
     assert "photometric_array" in str(info.value)
