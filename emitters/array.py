@@ -38,8 +38,9 @@ COS_FLOOR = 0.05
 
 
 def define(mi, dr):
-    from .common import LUMA, choice, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
+    from .common import choice, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
     from .lighttree import build, define as define_tree, profile
+    from photometry.solid import stack_octahedral, unit_to_octahedral
 
     LightTree = define_tree(mi, dr)
     shifted = spectral_tools(mi, dr)
@@ -89,8 +90,10 @@ def define(mi, dr):
         # -- the members as Dr.Jit arrays ---------------------------------------------------
         def _build(self):
             """Positions, frames, dimming and kind (file and colour) of every member as Dr.Jit
-            arrays read by index (differentiable in the members' scale and pose), the flux
-            distribution for light tracing, and the light tree."""
+            arrays read by index (differentiable in the members' scale and pose). What needs the
+            members' solids (flux distribution, light tree, stacked texture) is made at first use:
+            while a scene loads, a solid may still be being fitted on another loader thread, and
+            nothing may wait for it then (see ``common.Luminaire``)."""
             ems = self.members
             self.position = mi.Point3f(*[concat([em.position[c] for em in ems]) for c in range(3)])
             self.rows = tuple(mi.Vector3f(*[concat([em.rows[r][c] for em in ems]) for c in range(3)])
@@ -98,23 +101,34 @@ def define(mi, dr):
             self.factor = concat([mi.Float(em.scale * em.color_norm) for em in ems])
             keys, self.kinds, kind_of = {}, [], []
             for em in ems:
-                key = (id(em.solid) if em.luminaire is not None else None, texture_signature(em.intensity))
+                key = (id(em.luminaire) if em.luminaire is not None else None, texture_signature(em.intensity))
                 if key not in keys:
                     keys[key] = len(self.kinds)
                     self.kinds.append(em)             # a representative: its solid, sampler, texture
                 kind_of.append(keys[key])
             self.kind = mi.UInt32(np.array(kind_of, dtype=np.uint32))
-            dr.make_opaque(self.position, *self.rows, self.factor, self.kind)
+            self.luminance = np.array([self._luminance(em) for em in ems])
+            self.luma = mi.Float(self.luminance.astype(np.float32))
+            dr.make_opaque(self.position, *self.rows, self.factor, self.kind, self.luma)
+            self.prepared = False
+
+        def _prepare(self):
+            """The parts made from the members' solids, at first use (all host data: this may run
+            while Mitsuba records its symbolic calls)."""
+            if self.prepared:
+                return
+            ems = self.members
+            self._stack_kinds()
             flux = self.fluxes()
             self.flux_distribution = mi.DiscreteDistribution(
                 mi.Float((flux if flux.sum() > 0 else np.ones(len(ems))).astype(np.float32)))
             self.tree = None
             if self.selection == "tree":
-                luminance = np.array([self._luminance(em) for em in ems])
                 pos = np.array([[float(dr.detach(em.position[c])[0]) for c in range(3)] for em in ems])
                 axes = np.array([[float(dr.detach(em.rows[2][c])[0]) for c in range(3)] for em in ems])
-                self.tree = LightTree(build(pos, axes, luminance, [solid_profile(em.solid) for em in ems],
+                self.tree = LightTree(build(pos, axes, self.luminance, [solid_profile(em.solid) for em in ems],
                                             cluster=self.cluster))
+            self.prepared = True
 
         def _luminance(self, em):
             """Y of a member's colour × scale × colour norm (candela per unit candela of its file)."""
@@ -123,8 +137,8 @@ def define(mi, dr):
 
         def fluxes(self):
             """Lumens of each member (numpy), for light tracing's choice."""
-            out = [(4.0 * np.pi if em.luminaire is None else em.solid.flux()) * self._luminance(em)
-                   for em in self.members]
+            out = [(4.0 * np.pi if em.luminaire is None else em.solid.flux()) * y
+                   for em, y in zip(self.members, self.luminance)]
             return np.maximum(np.array(out, dtype=np.float64), 0.0)
 
         def _by_kind(self, index, active, value):
@@ -140,9 +154,48 @@ def define(mi, dr):
                 out = v if out is None else tuple(_select(on, a, b) for a, b in zip(v, out))
             return out
 
+        def _stack_kinds(self):
+            """Several files: their octahedral tables stacked in one texture (one lookup per
+            evaluation, not one per file), where they have one and it fits."""
+            self.stack = None
+            if len(self.kinds) > 1:
+                stack = stack_octahedral([em.solid if em.luminaire is not None else None for em in self.kinds])
+                if stack is not None:
+                    h, w = stack["table"].shape
+                    self.stack = {"frame": stack["frame"],
+                                  "texture": mi.Texture2f(mi.TensorXf(stack["table"].reshape(h, w, 1)),
+                                                          filter_mode=dr.FilterMode.Linear,
+                                                          wrap_mode=dr.WrapMode.Clamp)}
+                    for key in ("x_scale", "y_offset", "y_scale", "cos_lo", "cos_hi"):
+                        self.stack[key] = mi.Float(stack[key].astype(np.float32))
+                        dr.make_opaque(self.stack[key])
+
         @staticmethod
         def _candela(em, local):
             return mi.Float(1.0) if em.luminaire is None else em.solid.evaluate(local)
+
+        def _candela_of(self, index, local, active):
+            """Candela of member ``index`` toward its local direction ``local``."""
+            if len(self.kinds) == 1:
+                return self._candela(self.kinds[0], local)
+            kind = dr.gather(mi.UInt32, self.kind, index, active)
+            if self.stack is None:
+                value = mi.Float(0.0)
+                for k, em in enumerate(self.kinds):
+                    value = dr.select(kind == k, self._candela(em, local), value)
+                return value
+            st = self.stack
+            frame, comps = st["frame"], (local.x, local.y, local.z)
+            u = [sum(comps[i] * float(frame[i][j]) for i in range(3) if frame[i][j] != 0.0) for j in range(3)]
+            px, py = unit_to_octahedral(u)
+
+            def get(key):
+                return dr.gather(mi.Float, st[key], kind, active)
+            x = dr.fma(px, 0.5, 0.5) * get("x_scale")
+            y = dr.fma(dr.fma(py, 0.5, 0.5), get("y_scale"), get("y_offset"))
+            value = st["texture"].eval(mi.Point2f(x, y), active)[0]
+            cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
+            return dr.select((cz >= get("cos_lo") - 1e-6) & (cz <= get("cos_hi") + 1e-6), value, 0.0)
 
         def _emission(self, it, index, given_d, active):
             """Member ``index``'s position, unit direction to it, squared distance and what it
@@ -157,8 +210,8 @@ def define(mi, dr):
             local = to_frame(mi, dr, rows, -w)
             si = dr.zeros(mi.SurfaceInteraction3f)
             si.wavelengths = it.wavelengths
-            spectrum, candela = self._by_kind(index, active, lambda em, on: (em.intensity.eval(si, on),
-                                                                             self._candela(em, local)))
+            spectrum, = self._by_kind(index, active, lambda em, on: (em.intensity.eval(si, on),))
+            candela = self._candela_of(index, local, active)
             factor = dr.gather(mi.Float, self.factor, index, active)
             value = spectrum * (factor * candela * inv_dist * inv_dist)
             if given_d is not None:
@@ -175,12 +228,18 @@ def define(mi, dr):
 
         # -- selection -------------------------------------------------------------------
         def _weight(self, it, index, active):
-            """A member's exact selection weight at ``it``: the luminance it gives there × (the
-            receiver cosine + ε); and its emission (``_emission``'s tuple)."""
-            emission = self._emission(it, index, None, active)
+            """A member's exact selection weight at ``it``: the luminance it gives there
+            (Y·I/d²) × (the receiver cosine + ε)."""
+            d = dr.detach(mi.Vector3f(dr.gather(mi.Point3f, self.position, index, active) - it.p))
+            rows = [dr.detach(dr.gather(mi.Vector3f, r, index, active)) for r in self.rows]
+            dist2 = dr.squared_norm(d)
+            inv_dist = dr.rsqrt(dr.maximum(dist2, 1e-30))
+            w = d * inv_dist
+            candela = self._candela_of(index, to_frame(mi, dr, rows, -w), active)
             n = mi.Vector3f(it.n)
-            cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, emission[1]), 0.0) + COS_FLOOR, 1.0)
-            return dr.select(active, dr.detach(_luma(emission[3])) * cos, 0.0), emission
+            cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + COS_FLOOR, 1.0)
+            value = dr.gather(mi.Float, self.luma, index, active) * candela * inv_dist * inv_dist * cos
+            return dr.select(active & (dist2 > 0), value, 0.0)
 
         @staticmethod
         def _pick(u, weights, present=None):
@@ -204,38 +263,38 @@ def define(mi, dr):
 
         def _choose(self, it, u, active):
             """A member for each lane, its probability and, where known, its emission."""
+            self._prepare()
             n_members = len(self.members)
             if self.selection == "uniform":
                 return mi.UInt32(dr.minimum(u * n_members, n_members - 1)), mi.Float(1.0 / n_members), None
             if self.selection == "exact":
-                weights = [self._weight(it, mi.UInt32(i), active)[0] for i in range(n_members)]
+                weights = [self._weight(it, mi.UInt32(i), active) for i in range(n_members)]
                 slot, prob = self._pick(u, weights)
                 return slot, prob, None
             node, u, prob = self.tree.sample(it.p, it.n, u, active)
             found = [self.tree.members(node, mi.UInt32(j), active) for j in range(self.cluster)]
-            parts = [self._weight(it, index, present) for index, present in found]
-            slot, share = self._pick(u, [w for w, _ in parts], [present for _, present in found])
-            index, emission = found[0][0], parts[0][1]
+            weights = [self._weight(it, index, present) for index, present in found]
+            slot, share = self._pick(u, weights, [present for _, present in found])
+            index = found[0][0]
             for j in range(1, self.cluster):
-                on = slot == j
-                index = dr.select(on, found[j][0], index)
-                emission = tuple(dr.select(on, a, b) for a, b in zip(parts[j][1], emission))
-            return index, prob * share, emission
+                index = dr.select(slot == j, found[j][0], index)
+            return index, prob * share, None
 
         def selection_pdfs(self, it, active=True):
             """Probability of each member at ``it`` (a list of Dr.Jit floats)."""
+            self._prepare()
             n_members = len(self.members)
             if self.selection == "uniform":
                 return [mi.Float(1.0 / n_members)] * n_members
             if self.selection == "exact":
-                weights = [self._weight(it, mi.UInt32(i), active)[0] for i in range(n_members)]
+                weights = [self._weight(it, mi.UInt32(i), active) for i in range(n_members)]
                 total = sum(weights[1:], weights[0])
                 return [k * dr.select(total > 0, dr.rcp(total), 0.0) for k in weights]
             out = [None] * n_members
             tree = self.tree.numpy
             for node, prob in self.tree.leaf_probabilities(it.p, it.n).items():
                 members = tree["order"][tree["first"][node]:tree["first"][node] + tree["count"][node]]
-                weights = [self._weight(it, mi.UInt32(int(i)), active)[0] for i in members]
+                weights = [self._weight(it, mi.UInt32(int(i)), active) for i in members]
                 total = sum(weights[1:], weights[0])
                 for i, k in zip(members, weights):
                     out[int(i)] = prob * dr.select(total > 0, k / dr.maximum(total, 1e-38), 1.0 / len(members))
@@ -263,6 +322,7 @@ def define(mi, dr):
         def eval_direction(self, it, ds, active=True):
             """The contribution of the member a direction sample chose (``ds.uv.x``), without
             its selection probability (as a single luminaire's)."""
+            self._prepare()
             return self._emission(it, self._member_index(ds), ds.d, active)[3]
 
         def pdf_direction(self, it, ds, active=True):
@@ -271,6 +331,7 @@ def define(mi, dr):
         # -- emission sampling (light tracing) -----------------------------------------------
         def _pick_by_flux(self, u, active):
             """A member ∝ flux for uniforms u: index, probability, rescaled u."""
+            self._prepare()
             index, u, pmf = self.flux_distribution.sample_reuse_pmf(u, active)
             return index, pmf, u
 
@@ -312,6 +373,7 @@ def define(mi, dr):
         def sample_wavelengths(self, si, sample, active=True):
             """Wavelengths and the intensity towards ``si.wi`` of the member at ``si.p`` (light
             tracing's connection from a member's position to the sensor): the nearest member."""
+            self._prepare()
             best, index = None, mi.UInt32(0)
             for i in range(len(self.members)):
                 p = dr.gather(mi.Point3f, self.position, mi.UInt32(i))
@@ -353,10 +415,5 @@ def define(mi, dr):
     def _select(mask, a, b):
         # RGB variants' wavelengths are an empty Color0f, which select does not take
         return a if dr.size_v(a) == 0 else dr.select(mask, a, b)
-
-    def _luma(value):
-        if mi.is_rgb:
-            return value[0] * float(LUMA[0]) + value[1] * float(LUMA[1]) + value[2] * float(LUMA[2])
-        return dr.mean(value) if dr.size_v(value) > 1 else value[0]
 
     return PhotometricArray

@@ -45,11 +45,11 @@ def profile(solid):
     """max over C of a solid's candela at γ = 0°, 1°, …, 180° (1 for the isotropic point)."""
     if solid is None:
         return np.ones(len(_FINE))
-    from photometry.solid import evaluate_many
     c = np.radians(np.arange(0.0, 360.0, 2.5))
     g, cc = np.meshgrid(_FINE, c, indexing="ij")
     dirs = np.stack([np.sin(g) * np.cos(cc), -np.sin(g) * np.sin(cc), np.cos(g)], axis=-1).reshape(-1, 3)
-    return np.maximum(evaluate_many(solid, dirs).reshape(g.shape).max(axis=1), 0.0)
+    # numpy evaluation: this runs while Mitsuba records its calls, where Dr.Jit may not evaluate
+    return np.maximum(np.asarray(solid.evaluate(dirs)).reshape(g.shape).max(axis=1), 0.0)
 
 
 def _widen(fine, degrees):

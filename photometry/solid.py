@@ -349,6 +349,46 @@ def _bake_values(solid, u):
     return out
 
 
+def stack_octahedral(solids, budget=1 << 24):
+    """The octahedral tables of baked solids in one texture, so that luminaires of several files
+    are read with one lookup: layer k holds solid k's m_k × m_k table in rows
+    k·(M + 2) + 1 … k·(M + 2) + m_k of an M-wide table (M the largest m_k), framed by copies of its
+    edge rows and columns, so that a bilinear lookup at the mapped coordinate equals the solid's own
+    clamped lookup. ``None`` (isotropic) is a layer of ones. Returns None when a solid has no
+    octahedral table, the solids' frames differ, or the stack would exceed ``budget`` values.
+
+    Returns a dict: ``table`` (H, M) float32; per layer ``x_scale`` (m_k/M), ``y_offset`` and
+    ``y_scale`` (normalised rows), ``cos_lo``/``cos_hi`` (measured range, ±2 when full); ``frame``."""
+    frames = [s.frame for s in solids if s is not None]
+    if any(s is not None and getattr(s, "octahedral", None) is None for s in solids):
+        return None
+    if frames and any(not np.array_equal(f, frames[0]) for f in frames):
+        return None
+    tables = [np.ones((2, 2)) if s is None else s.octahedral for s in solids]
+    width = max(t.shape[0] for t in tables)
+    rows = width + 2
+    if len(tables) * rows * width > budget:
+        return None
+    stack = np.empty((len(tables) * rows, width), dtype=np.float32)
+    out = {"x_scale": [], "y_offset": [], "y_scale": [], "cos_lo": [], "cos_hi": []}
+    height = float(stack.shape[0])
+    for k, (s, t) in enumerate(zip(solids, tables)):
+        m = t.shape[0]
+        layer = np.pad(t, ((1, rows - 1 - m), (0, width - m)), mode="edge")
+        stack[k * rows:(k + 1) * rows] = layer
+        out["x_scale"].append(m / width)
+        out["y_offset"].append((k * rows + 1) / height)
+        out["y_scale"].append(m / height)
+        full = s is None or (s.domain.theta0 <= 0.0 and s.domain.theta1 >= math.pi)
+        lo, hi = (-2.0, 2.0) if full else s.cos_range
+        out["cos_lo"].append(lo)
+        out["cos_hi"].append(hi)
+    out = {k: np.array(v) for k, v in out.items()}
+    out["table"] = stack
+    out["frame"] = frames[0] if frames else np.eye(3)
+    return out
+
+
 class BakedSolid:
     """The kernel solid sampled on a (θ, φ) table, evaluated bilinearly (one texture lookup)."""
 

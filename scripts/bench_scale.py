@@ -4,8 +4,9 @@ render, steady render and resident memory, each configuration in a fresh process
     python scripts/bench_scale.py [--n 1 4 16 64 256] [--kinds point array area] [--out docs/bench_scale]
 
 N luminaires on a grid 1 m apart, 3 m over a floor, aimed down; 256², path tracing (depth 3),
-``--spp`` samples. ``point``: N ``photometric_point`` of one file (and of 4 files) against N
-built-in ``point``; ``array``: one ``photometric_array`` of N members against N ``point``;
+``--spp`` samples (128, as the issue measured). ``point``: N ``photometric_point`` of one file (and
+of 4 files) against N built-in ``point``; ``array``: one ``photometric_array`` of N members (light
+tree selection, of one file and of 4 files; and uniform selection) against N ``point``;
 ``area``: N ``photometric_area`` 0.3 m panels against N built-in ``area``
 lights on the same rectangles. A built-in/built-in pair in the same run is the control for the
 machine's noise. Reconstruction cache off, so "load" includes one fit per distinct file.
@@ -49,8 +50,9 @@ def child(n, light, files, spp, res):
             scene[f"l{i}"] = {"type": "point", "to_world": pose, "intensity": 200.0}
         elif light == "photometric_point":
             scene[f"l{i}"] = {"type": "photometric_point", "filename": f, "to_world": pose}
-        elif light == "photometric_array":
-            scene.setdefault("lamps", {"type": "photometric_array"})[f"l{i}"] = \
+        elif light.startswith("photometric_array"):
+            selection = "uniform" if light.endswith("uniform") else "tree"
+            scene.setdefault("lamps", {"type": "photometric_array", "selection": selection})[f"l{i}"] = \
                 {"type": "photometric_point", "filename": f, "to_world": pose}
         elif light == "area":
             scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
@@ -79,7 +81,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--n", type=int, nargs="+", default=[1, 4, 16, 64, 256])
     ap.add_argument("--kinds", nargs="+", default=["point", "area"])
-    ap.add_argument("--spp", type=int, default=16)
+    ap.add_argument("--spp", type=int, default=128)
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--out", default="out/bench_scale")
     ap.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
@@ -92,7 +94,8 @@ def main():
     rows = []
     for kind in args.kinds:
         configs = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
-                   "array": [("point", 1), ("photometric_array", 1)],
+                   "array": [("point", 1), ("photometric_array", 1), ("photometric_array", 4),
+                             ("photometric_array_uniform", 1)],
                    "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)]}[kind]
         for n in args.n:
             for light, files in configs:

@@ -1,6 +1,6 @@
 """Light selection in many-luminaire scenes: N separate luminaires (Mitsuba picks one uniformly per
-light sample) against one ``photometric_array`` of the same luminaires (picked by importance),
-at equal time.
+light sample) against one ``photometric_array`` of the same luminaires (picked by importance:
+through its light tree, and by the exact O(N) choice), at equal time.
 
     python scripts/bench_selection.py [--res 96] [--spp 16] [--seeds 4] [--out docs/bench_selection.json]
 
@@ -27,13 +27,14 @@ SCENES = os.path.join(HERE, "..", "scenes")
 NAMES = ["office_photometric.xml", "office_lambert.xml", "street_photometric.xml", "street_lambert.xml"]
 
 
-def as_array(path, out):
+def as_array(path, out, selection):
     """The scene with every top-level photometric_point moved into one photometric_array."""
     import re
     with open(path, encoding="utf-8") as f:
         text = re.sub(r"<!--(.*?)-->", "", f.read(), flags=re.S)
     root = ET.fromstring(text)
     array = ET.Element("emitter", type="photometric_array", id="lamps")
+    ET.SubElement(array, "string", name="selection", value=selection)
     for e in [e for e in root if e.tag == "emitter" and e.get("type") == "photometric_point"]:
         root.remove(e)
         array.append(e)
@@ -68,8 +69,10 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name in NAMES:
             path = os.path.join(SCENES, name)
-            scenes = {"separate": mi.load_file(path, res=args.res),
-                      "array": mi.load_file(as_array(path, os.path.join(tmp, name)), res=args.res)}
+            scenes = {"separate": mi.load_file(path, res=args.res)}
+            for selection in ("tree", "exact"):
+                scenes[selection] = mi.load_file(as_array(path, os.path.join(tmp, f"{selection}_{name}"), selection),
+                                                 res=args.res)
             row = {"scene": name, "luminaires": len(scenes["separate"].emitters()), "res": args.res, "spp": args.spp}
             for kind, scene in scenes.items():
                 mse, seconds, diffs = [], [], []
@@ -82,20 +85,25 @@ def main():
                     diffs.append(float(y.mean() / y_ref.mean() - 1.0))
                 row[kind] = {"relative_mse": float(np.mean(mse)), "seconds": float(np.median(seconds)),
                              "bias": float(np.mean(diffs)), "bias_se": float(np.std(diffs, ddof=1) / np.sqrt(len(diffs)))}
-            s, a = row["separate"], row["array"]
-            row["equal_time_mse_gain"] = (s["relative_mse"] * s["seconds"]) / (a["relative_mse"] * a["seconds"])
+            s = row["separate"]
+            for selection in ("tree", "exact"):
+                a = row[selection]
+                row[f"gain_{selection}"] = (s["relative_mse"] * s["seconds"]) / (a["relative_mse"] * a["seconds"])
             rows.append(row)
             print(f"{name}: {row['luminaires']} luminaires; separate rel. MSE {s['relative_mse']:.3g} in {s['seconds']:.2f} s, "
-                  f"array {a['relative_mse']:.3g} in {a['seconds']:.2f} s; equal-time gain {row['equal_time_mse_gain']:.1f}x; "
-                  f"array bias {100 * a['bias']:+.2f} % ± {100 * a['bias_se']:.2f} %", flush=True)
+                  + "; ".join(f"{k} {row[k]['relative_mse']:.3g} in {row[k]['seconds']:.2f} s, equal-time gain "
+                              f"{row['gain_' + k]:.1f}x, bias {100 * row[k]['bias']:+.2f} % ± {100 * row[k]['bias_se']:.2f} %"
+                              for k in ("tree", "exact")), flush=True)
     with open(args.out, "w") as f:
         json.dump(rows, f, indent=1)
-    print("| scene | luminaires | separate: rel. MSE, time (s) | array: rel. MSE, time (s) | equal-time MSE gain | array mean − exact (%) |")
-    print("|---|---|---|---|---|---|")
+    print("| scene | luminaires | separate: rel. MSE, time (s) | tree: rel. MSE, time (s) | exact: rel. MSE, time (s) "
+          "| equal-time MSE gain: tree; exact | mean − exact image (%): tree; exact |")
+    print("|---|---|---|---|---|---|---|")
     for r in rows:
-        s, a = r["separate"], r["array"]
-        print(f"| {r['scene']} | {r['luminaires']} | {s['relative_mse']:.3g}, {s['seconds']:.2f} | {a['relative_mse']:.3g}, "
-              f"{a['seconds']:.2f} | {r['equal_time_mse_gain']:.1f}× | {100 * a['bias']:+.2f} ± {100 * a['bias_se']:.2f} |")
+        s, t, e = r["separate"], r["tree"], r["exact"]
+        print(f"| {r['scene']} | {r['luminaires']} | {s['relative_mse']:.3g}, {s['seconds']:.2f} | {t['relative_mse']:.3g}, "
+              f"{t['seconds']:.2f} | {e['relative_mse']:.3g}, {e['seconds']:.2f} | {r['gain_tree']:.1f}×; {r['gain_exact']:.1f}× "
+              f"| {100 * t['bias']:+.2f} ± {100 * t['bias_se']:.2f}; {100 * e['bias']:+.2f} ± {100 * e['bias_se']:.2f} |")
 
 
 if __name__ == "__main__":

@@ -18,7 +18,7 @@ import tempfile
 HERE = os.path.dirname(os.path.abspath(__file__))
 LUMINAIRES = os.path.join(HERE, "..", "scenes", "luminaires")
 FILES = [os.path.join(LUMINAIRES, f"{name}.ies") for name in ("troffer", "batwing", "wallwasher", "road")]
-KINDS = ("point", "area", "tube")
+KINDS = ("point", "area", "tube")          # "array": points in one photometric_array, sampled by Mitsuba's direct
 
 
 def luminaires(n, files, kinds):
@@ -38,9 +38,14 @@ def scene_dict(mi, spec, height=2.5):
          "floor": {"type": "rectangle", "to_world": T().scale(12), "bsdf": {"type": "diffuse"}}}
     for i, (kind, path, x, y) in enumerate(spec):
         # Every luminaire aims its nadir (local +Z; the cylinder's local +X) straight down.
-        if kind == "point":
-            d[f"lum{i}"] = {"type": "photometric_point", "filename": path,
-                            "to_world": T().translate([x, y, height]).rotate([1, 0, 0], 180)}
+        if kind in ("point", "array"):
+            point = {"type": "photometric_point", "filename": path,
+                     "to_world": T().translate([x, y, height]).rotate([1, 0, 0], 180)}
+            if kind == "array":
+                d["integrator"] = {"type": "direct"}
+                d.setdefault("lamps", {"type": "photometric_array"})[f"lum{i}"] = point
+            else:
+                d[f"lum{i}"] = point
         elif kind == "area":
             d[f"lum{i}"] = {"type": "rectangle", "emitter": {"type": "photometric_area", "filename": path},
                             "to_world": T().translate([x, y, height]).rotate([1, 0, 0], 180).scale(0.15)}
@@ -60,11 +65,13 @@ def scene_xml(spec, height=2.5):
              '</sensor>',
              '<shape type="rectangle"><transform name="to_world"><scale value="12"/></transform>'
              '<bsdf type="diffuse"/></shape>']
-    for kind, path, x, y in spec:
-        if kind == "point":
-            parts.append(f'<emitter type="photometric_point"><string name="filename" value="{path}"/>'
-                         f'<transform name="to_world"><rotate x="1" angle="180"/>'
-                         f'<translate x="{x}" y="{y}" z="{height}"/></transform></emitter>')
+    members = []
+    for i, (kind, path, x, y) in enumerate(spec):
+        if kind in ("point", "array"):
+            (members if kind == "array" else parts).append(
+                f'<emitter type="photometric_point" id="lum{i}"><string name="filename" value="{path}"/>'
+                f'<transform name="to_world"><rotate x="1" angle="180"/>'
+                f'<translate x="{x}" y="{y}" z="{height}"/></transform></emitter>')
         elif kind == "area":
             parts.append(f'<shape type="rectangle"><transform name="to_world"><scale value="0.15"/>'
                          f'<rotate x="1" angle="180"/><translate x="{x}" y="{y}" z="{height}"/></transform>'
@@ -75,6 +82,9 @@ def scene_xml(spec, height=2.5):
                          f'<rotate y="1" angle="90"/><translate x="{x - 0.3}" y="{y}" z="{height}"/></transform>'
                          f'<emitter type="photometric_cylinder"><string name="filename" value="{path}"/>'
                          f'</emitter></shape>')
+    if members:
+        parts[1] = '<integrator type="direct"/>'
+        parts += ['<emitter type="photometric_array" id="lamps">'] + members + ['</emitter>']
     parts.append("</scene>")
     return "\n".join(parts)
 

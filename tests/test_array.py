@@ -211,3 +211,21 @@ def test_construction_errors_name_the_plugin_and_the_parameter(extra, message):
     with pytest.raises(Exception, match=message) as info:
         mi.load_dict({"type": "scene", "lamps": dict({"type": "photometric_array"}, **lamps, **extra)})
     assert "photometric_array" in str(info.value)
+
+
+def test_several_files_are_read_from_one_stacked_texture_as_from_their_own():
+    """Members of three kinds (two files, one of them also warm-tinted) read their candela from one
+    stacked octahedral texture; it equals each member's own solid to float32 rounding."""
+    s = scene(True)
+    em = s.emitters()[0]
+    em._prepare()
+    assert len(em.kinds) == 3 and em.stack is not None
+    rng = np.random.default_rng(3)
+    d = rng.normal(size=(4096, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    local = mi.Vector3f(*[mi.Float(d[:, k].astype(np.float32)) for k in range(3)])
+    for i, m in enumerate(em.members):
+        stacked = np.array(em._candela_of(mi.UInt32(i), local, mi.Bool(True)))
+        own = np.array(m.solid.evaluate(local))
+        assert own.max() > 0
+        np.testing.assert_allclose(stacked, own, rtol=1e-4, atol=1e-5 * own.max())

@@ -19,6 +19,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 TIMEOUT_S = 300
 CASES = [(n, files, kinds) for kinds, files in (("point", 1), ("point", 4), ("mixed", 4)) for n in (2, 3, 8, 64)]
 CASES += [(256, 1, "point"), (256, 4, "point")]          # a real lighting scene's count
+CASES += [(256, 4, "array")]                             # ... as one photometric_array, its tree built at first use
 
 
 @pytest.mark.parametrize("n,files,kinds", CASES)
@@ -35,7 +36,7 @@ def test_parallel_loading_cold_and_warm_equals_serial(n, files, kinds):
         pytest.fail(f"loading {n} luminaires ({files} files, {kinds}) did not finish in {TIMEOUT_S} s")
     assert run.returncode == 0, run.stderr[-3000:]
     out = json.loads(run.stdout.strip().splitlines()[-1])
-    assert out["emitters"] == [n, n]
+    assert out["emitters"] == ([1, 1] if kinds == "array" else [n, n])
     assert max(out["diff_parallel"]) <= 1e-5, out
     assert out["diff_formats"] <= 1e-5, out
     used = {os.path.basename(f) for f in FILES[:min(files, n)]}
