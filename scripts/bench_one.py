@@ -54,7 +54,7 @@ def scene_xml(name, kind, textures, res, spp):
         root.append(ET.fromstring(light_xml(kind, (1.0, 1.0, 2.75), TROFFER, textures)))
         return ET.tostring(root, encoding="unicode")
     origin, target, fov = camera[name]
-    parts = [f'<integrator type="path"><integer name="max_depth" value="3"/></integrator>',
+    parts = ['<integrator type="path"><integer name="max_depth" value="3"/></integrator>',
              f'<sensor type="perspective"><float name="fov" value="{fov}"/>'
              f'<transform name="to_world"><lookat origin="{origin}" target="{target}" up="0, 0, 1"/></transform>'
              f'<sampler type="independent"><integer name="sample_count" value="{spp}"/></sampler>'

@@ -77,6 +77,35 @@ def child(n, light, files, spp, res):
             "rss_mb": rss}
 
 
+def table(rows):
+    """Markdown tables (one per kind) of render-time ratios against the built-ins of the same N."""
+    lines = []
+    kinds = {"point": ("point", ["photometric_point"]), "array": ("point", ["photometric_array", "photometric_array_uniform"]),
+             "area": ("area", ["photometric_area"])}
+    for kind, (builtin, lights) in kinds.items():
+        section = [r for r in rows if r.get("kind", kind) == kind]
+        ns = sorted({r["n"] for r in section if r["light"] in lights})
+        if not ns:
+            continue
+        lines += [f"| {kind}: N | light, files | load (s) | first render ÷ built-in | steady ÷ built-in | "
+                  "resident MB (built-in) |", "|---|---|---|---|---|---|"]
+        for n in ns:
+            base = [r for r in section if r["n"] == n and r["light"] == builtin]
+            if not base:
+                continue
+            b = base[0]
+            if len(base) > 1:
+                c = base[1]
+                lines.append(f"| {n} | {builtin} (control), 1 | {c['load_s']:.2f} | {c['first_s'] / b['first_s']:.2f}× | "
+                             f"{c['steady_s'] / b['steady_s']:.2f}× | {c['rss_mb']:.0f} ({b['rss_mb']:.0f}) |")
+            for r in section:
+                if r["n"] == n and r["light"] in lights:
+                    lines.append(f"| {n} | {r['light']}, {r['files']} | {r['load_s']:.2f} | {r['first_s'] / b['first_s']:.2f}× | "
+                                 f"{r['steady_s'] / b['steady_s']:.2f}× | {r['rss_mb']:.0f} ({b['rss_mb']:.0f}) |")
+        lines.append("")
+    return "\n".join(lines)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--n", type=int, nargs="+", default=[1, 4, 16, 64, 256])
@@ -85,7 +114,15 @@ def main():
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--out", default="out/bench_scale")
     ap.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
+    ap.add_argument("--table", metavar="JSON", nargs="+", help="print the tables of earlier runs and exit")
     args = ap.parse_args()
+    if args.table:
+        rows = []
+        for path in args.table:
+            with open(path) as f:
+                rows += json.load(f)
+        print(table(rows))
+        return
     if args.child:
         n, light, files, spp, res = args.child
         print(json.dumps(child(int(n), light, int(files), int(spp), int(res))))
@@ -94,7 +131,7 @@ def main():
     rows = []
     for kind in args.kinds:
         configs = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
-                   "array": [("point", 1), ("photometric_array", 1), ("photometric_array", 4),
+                   "array": [("point", 1), ("point", 1), ("photometric_array", 1), ("photometric_array", 4),
                              ("photometric_array_uniform", 1)],
                    "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)]}[kind]
         for n in args.n:
@@ -103,7 +140,7 @@ def main():
                                       str(args.res)], capture_output=True, text=True, env=env, timeout=1800)
                 if run.returncode != 0:
                     raise SystemExit(run.stderr[-2000:])
-                rows.append(json.loads(run.stdout.strip().splitlines()[-1]))
+                rows.append(dict(json.loads(run.stdout.strip().splitlines()[-1]), kind=kind))
                 r = rows[-1]
                 print(f"{kind:5s} N={n:4d} {light:18s} files={files}: load {r['load_s']:6.2f} s, first "
                       f"{r['first_s']:6.2f} s, steady {r['steady_s']:6.3f} s, {r['rss_mb']:7.1f} MB", flush=True)
@@ -111,6 +148,7 @@ def main():
     with open(args.out + ".json", "w") as f:
         json.dump(rows, f, indent=1)
     print(f"wrote {args.out}.json")
+    print(table(rows))
 
 
 if __name__ == "__main__":

@@ -56,6 +56,7 @@ def main():
     ap.add_argument("--res", type=int, default=96)
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--scenes", nargs="+", default=NAMES)
     ap.add_argument("--out", default="docs/bench_selection.json")
     args = ap.parse_args()
     import mitsuba as mi
@@ -67,7 +68,7 @@ def main():
     exact = mi.load_dict({"type": "photometric_direct", "hide_emitters": True})
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for name in NAMES:
+        for name in args.scenes:
             path = os.path.join(SCENES, name)
             scenes = {"separate": mi.load_file(path, res=args.res)}
             for selection in ("tree", "exact"):

@@ -229,3 +229,36 @@ def test_several_files_are_read_from_one_stacked_texture_as_from_their_own():
         own = np.array(m.solid.evaluate(local))
         assert own.max() > 0
         np.testing.assert_allclose(stacked, own, rtol=1e-4, atol=1e-5 * own.max())
+
+
+def test_prb_gradient_with_respect_to_a_member_position_equals_finite_differences():
+    """Mitsuba's prb through the array's light tree: d(mean floor radiance)/d(x of the
+    wall-washer member) within 2 % of central differences at the same seeds (measured 1 %)."""
+    arr = {"type": "photometric_array"}
+    for i, (x, f) in enumerate([(-0.8, TROFFER), (0.3, WALL), (1.0, TROFFER)]):
+        arr[f"m{i}"] = {"type": "photometric_point", "filename": f,
+                        "to_world": T().translate([x, 0.2 * i, 1.6]).rotate([1, 0, 0], 180).rotate([0, 1, 0], 10.0 * i)}
+    s = mi.load_dict({"type": "scene", "integrator": {"type": "prb", "max_depth": 2},
+                      "sensor": {"type": "orthographic",
+                                 "to_world": T().look_at(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0]).scale([2, 2, 1]),
+                                 "film": {"type": "hdrfilm", "width": 32, "height": 32, "rfilter": {"type": "box"}},
+                                 "sampler": {"type": "independent", "sample_count": 64}},
+                      "floor": {"type": "rectangle", "to_world": T().scale(2), "bsdf": {"type": "diffuse"}}, "lamps": arr})
+    params = mi.traverse(s)
+
+    def pose(x):
+        return mi.Transform4f().translate(mi.Vector3f(x, 0.2, 1.6)).rotate(mi.Vector3f(1, 0, 0), 180.0) \
+            .rotate(mi.Vector3f(0, 1, 0), 10.0)
+
+    def mean(x):
+        params["lamps.m1.to_world"] = pose(mi.Float(x))
+        params.update()
+        return float(np.array(mi.render(s, params, seed=1, seed_grad=2)).mean())
+    fd = (mean(0.31) - mean(0.29)) / 0.02
+    x = mi.Float(0.3)
+    dr.enable_grad(x)
+    params["lamps.m1.to_world"] = pose(x)
+    params.update()
+    dr.backward(dr.mean(mi.render(s, params, seed=1, seed_grad=2), axis=None))
+    assert abs(fd) > 0.1
+    assert float(dr.grad(x)[0]) == pytest.approx(fd, rel=0.02)
