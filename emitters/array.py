@@ -68,7 +68,7 @@ def define(mi, dr):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.DeltaPosition
             self.selection = choice(props, PLUGIN, "selection", ("tree", "exact", "uniform"), "tree")
-            self.cluster = props.get("cluster", 4)
+            self.cluster = props.get("cluster", 16)
             if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
                 raise plugin_error(PLUGIN, "cluster", f"must be an integer in 1..64, got {self.cluster!r}")
             self.members, self.names = [], []
@@ -241,43 +241,44 @@ def define(mi, dr):
             value = dr.gather(mi.Float, self.luma, index, active) * candela * inv_dist * inv_dist * cos
             return dr.select(active & (dist2 > 0), value, 0.0)
 
-        @staticmethod
-        def _pick(u, weights, present=None):
-            """Slot ∝ weight for uniforms u (uniform among present slots where all weigh 0):
-            (slot, its probability)."""
-            total = sum(weights[1:], weights[0])
-            if present is None:
-                present = [mi.Bool(True)] * len(weights)
-            count = sum((mi.Float(dr.select(q, 1.0, 0.0)) for q in present[1:]), mi.Float(dr.select(present[0], 1.0, 0.0)))
-            flat = total <= 0
-            target = u * dr.select(flat, count, total)
-            cum, slot, weight, found = mi.Float(0.0), mi.UInt32(0), weights[0], mi.Bool(False)
-            for j, (k, q) in enumerate(zip(weights, present)):
-                k = dr.select(flat, dr.select(q, 1.0, 0.0), k)
-                cum += k
-                hit = ~found & (target < cum) & (k > 0)
-                slot = dr.select(hit, mi.UInt32(j), slot)
-                weight = dr.select(hit, k, weight)
-                found |= hit
-            return slot, dr.select(flat, dr.rcp(dr.maximum(count, 1.0)), weight / dr.maximum(total, 1e-38))
+        def _stream_pick(self, it, count, member, u, active):
+            """A member ∝ its exact weight among ``member(j)``, j < count, in one symbolic loop (one
+            weight evaluation per candidate, compact code however many there are): candidate j
+            replaces the choice with probability w_j / (w_0 + … + w_j), which leaves each one
+            chosen with probability w_j / W, u rescaled at each step. Returns (member, w/W); where
+            every weight is 0 (nothing lights the point), the first candidate and 1/count."""
+            def cond(j, total, u, index, weight):
+                return active & (j < count)
 
-        def _choose(self, it, u, active):
+            def body(j, total, u, index, weight):
+                candidate = member(j)
+                w = self._weight(it, candidate, active)
+                total = total + w
+                p = dr.select(total > 0, w / dr.maximum(total, 1e-38), 0.0)
+                take = (w > 0) & (u < p)
+                u = dr.select(take, u / dr.maximum(p, 1e-38), (u - p) / dr.maximum(1.0 - p, 1e-38))
+                return (j + 1, total, dr.clip(u, 0.0, 0.99999994), dr.select(take, candidate, index),
+                        dr.select(take, w, weight))
+            state = (mi.UInt32(0), mi.Float(0.0), mi.Float(u), member(mi.UInt32(0)), mi.Float(0.0))
+            _, total, _, index, weight = dr.while_loop(state=state, cond=cond, body=body, label="array_pick")
+            return index, dr.select(total > 0, weight / dr.maximum(total, 1e-38),
+                                    dr.rcp(mi.Float(dr.maximum(count, 1))))
+
+        def _choose(self, it, sample, active):
             """A member for each lane, its probability and, where known, its emission."""
             self._prepare()
             n_members = len(self.members)
             if self.selection == "uniform":
-                return mi.UInt32(dr.minimum(u * n_members, n_members - 1)), mi.Float(1.0 / n_members), None
+                return mi.UInt32(dr.minimum(sample.x * n_members, n_members - 1)), mi.Float(1.0 / n_members), None
             if self.selection == "exact":
-                weights = [self._weight(it, mi.UInt32(i), active) for i in range(n_members)]
-                slot, prob = self._pick(u, weights)
-                return slot, prob, None
-            node, u, prob = self.tree.sample(it.p, it.n, u, active)
-            found = [self.tree.members(node, mi.UInt32(j), active) for j in range(self.cluster)]
-            weights = [self._weight(it, index, present) for index, present in found]
-            slot, share = self._pick(u, weights, [present for _, present in found])
-            index = found[0][0]
-            for j in range(1, self.cluster):
-                index = dr.select(slot == j, found[j][0], index)
+                index, prob = self._stream_pick(it, mi.UInt32(n_members), lambda j: j, sample.x, active)
+                return index, prob, None
+            # The tree uses sample.x, the choice inside its leaf sample.y (fresh bits).
+            node, _, prob = self.tree.sample(it.p, it.n, sample.x, active)
+            count = dr.gather(mi.UInt32, self.tree.count, node, active)
+            first = dr.gather(mi.UInt32, self.tree.first, node, active)
+            index, share = self._stream_pick(it, count, lambda j: dr.gather(mi.UInt32, self.tree.order, first + j, active),
+                                             sample.y, active)
             return index, prob * share, None
 
         def selection_pdfs(self, it, active=True):
@@ -302,7 +303,7 @@ def define(mi, dr):
 
         # -- direct sampling -------------------------------------------------------------
         def sample_direction(self, it, sample, active=True):
-            index, prob, emission = self._choose(it, sample.x, active)
+            index, prob, emission = self._choose(it, sample, active)
             p, w, dist2, value = emission if emission is not None else self._emission(it, index, None, active)
             dist = dr.sqrt(dist2)
             ds = dr.zeros(mi.DirectionSample3f)

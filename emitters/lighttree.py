@@ -84,7 +84,7 @@ def _cone(axes):
     return axis, float(np.arccos(np.clip(axes @ axis, -1.0, 1.0)).max())
 
 
-def build(positions, axes, luminance, profiles, cluster=4):
+def build(positions, axes, luminance, profiles, cluster=16):
     """Flat tree arrays (numpy) over N luminaires (positions, nadir axes, Y, 1° profiles): per
     node its first child (0 for a leaf; the second child follows it), box, cone, binned profile
     and, for leaves, the range ``first:first + count`` of ``order`` holding its luminaires; for

@@ -59,7 +59,7 @@ def test_an_array_is_one_emitter_and_the_same_light_as_its_members():
     np.testing.assert_allclose(b, a, rtol=1e-6, atol=1e-6 * a.max())
 
 
-@pytest.mark.parametrize("options,gain", [({}, 3.0), ({"cluster": 1}, 2.0), ({"selection": "exact"}, 3.0)])
+@pytest.mark.parametrize("options,gain", [({"cluster": 4}, 3.0), ({"cluster": 1}, 2.0), ({"selection": "exact"}, 3.0)])
 def test_importance_selection_is_unbiased_and_beats_uniform_selection(options, gain):
     """Mitsuba's direct integrator, 16 seeds × 16 spp, against photometric_direct's noise-free
     image at the same seed and spp (the same pixel positions, so what differs is the light
@@ -137,10 +137,10 @@ def independent_probabilities(s, p, n):
 
 
 @pytest.mark.parametrize("options", [{"selection": "exact"}, {"selection": "tree", "cluster": 1},
-                                     {"selection": "tree", "cluster": 2}, {"selection": "tree"}])
+                                     {"selection": "tree", "cluster": 2}, {"selection": "tree", "cluster": 4}])
 def test_selection_probabilities_pass_chi2_and_equal_a_float64_computation(options):
     """Exact selection, and the light tree with leaves of one luminaire (three levels here), of
-    two, and of four (its default)."""
+    two, and of four (its default, 16, holds all six in one leaf: the exact choice)."""
     from mitsuba.chi2 import ChiSquareTest, LineDomain
     s = scene(True, **options)
     em = s.emitters()[0]
@@ -157,13 +157,13 @@ def test_selection_probabilities_pass_chi2_and_equal_a_float64_computation(optio
     assert probs.sum() == pytest.approx(1.0, abs=1e-6)
 
     def sample(u):
-        ds, _ = em.sample_direction(at(dr.width(u)), mi.Point2f(u.x, 0.5))
+        ds, _ = em.sample_direction(at(dr.width(u)), mi.Point2f(u.x, u.y))
         return mi.Vector1f(ds.uv.x + 0.5)
 
     def pdf(x):
         index = mi.UInt32(dr.clip(x, 0.0, n_members - 1e-3))      # LineDomain passes the coordinate
         return dr.gather(mi.Float, mi.Float(probs), index)
-    test = ChiSquareTest(LineDomain(bounds=[0.0, float(n_members)]), sample, pdf, sample_dim=1,
+    test = ChiSquareTest(LineDomain(bounds=[0.0, float(n_members)]), sample, pdf, sample_dim=2,
                          sample_count=200_000, res=n_members, ires=4)
     assert test.run(significance_level=0.01), test.messages
 
