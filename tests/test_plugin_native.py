@@ -35,6 +35,23 @@ def compiled_kernels(history, wavefront=None):
                and (wavefront is None or k.get("size") == wavefront))
 
 
+def edit_and_render(scene, params, values):
+    """Set the values (transforms given as ScalarTransform4f), render at seed 1 and check that
+    the render compiled no kernel (its 24 × 24 × 4 wavefront)."""
+    dr.set_flag(dr.JitFlag.KernelHistory, True)
+    try:
+        dr.kernel_history()
+        for key, value in values.items():
+            params[key] = type(params[key])(value) if key.endswith("to_world") else value
+        params.update()
+        edited = np.array(mi.render(scene, seed=1))
+        history = dr.kernel_history()
+    finally:
+        dr.set_flag(dr.JitFlag.KernelHistory, False)
+    assert compiled_kernels(history, wavefront=24 * 24 * 4) == 0
+    return edited
+
+
 def test_traverse_exposes_what_mitsuba_plugins_do():
     keys = set(mi.traverse(point_scene(T())).keys())
     assert {"lamp.sampling_weight", "lamp.scale", "lamp.to_world", "lamp.intensity.value"} <= keys
@@ -45,17 +62,7 @@ def test_moving_and_aiming_a_point_luminaire_equals_a_fresh_load_without_recompi
     params = mi.traverse(scene)
     mi.render(scene, seed=1)
     target = T().translate([0.4, 0.2, 2.2]).rotate([1, 0, 0], 160).rotate([0, 0, 1], 30)
-    dr.set_flag(dr.JitFlag.KernelHistory, True)
-    try:
-        dr.kernel_history()
-        params["lamp.to_world"] = type(params["lamp.to_world"])(target)
-        params["lamp.scale"] = 1.7
-        params.update()
-        edited = np.array(mi.render(scene, seed=1))
-        history = dr.kernel_history()
-    finally:
-        dr.set_flag(dr.JitFlag.KernelHistory, False)
-    assert compiled_kernels(history, wavefront=24 * 24 * 4) == 0
+    edited = edit_and_render(scene, params, {"lamp.to_world": target, "lamp.scale": 1.7})
     fresh = np.array(mi.render(point_scene(target, 1.7), seed=1))
     assert np.abs(edited - fresh).max() <= 1e-5 * fresh.max()
     assert edited.mean() > 0
@@ -146,17 +153,7 @@ def test_moving_the_shape_of_a_surface_luminaire_equals_a_fresh_load_without_rec
     scene = surface_scene(kind, before())
     params = mi.traverse(scene)
     mi.render(scene, seed=1)
-    dr.set_flag(dr.JitFlag.KernelHistory, True)
-    try:
-        dr.kernel_history()
-        params["lamp.to_world"] = type(params["lamp.to_world"])(after())
-        params["lamp.emitter.scale"] = 2.0
-        params.update()
-        edited = np.array(mi.render(scene, seed=1))
-        history = dr.kernel_history()
-    finally:
-        dr.set_flag(dr.JitFlag.KernelHistory, False)
-    assert compiled_kernels(history, wavefront=24 * 24 * 4) == 0
+    edited = edit_and_render(scene, params, {"lamp.to_world": after(), "lamp.emitter.scale": 2.0})
     fresh_scene = surface_scene(kind, after())
     fresh_params = mi.traverse(fresh_scene)
     fresh_params["lamp.emitter.scale"] = 2.0
