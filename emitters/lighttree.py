@@ -220,13 +220,6 @@ def define(mi, dr):
             return dr.while_loop(state=(mi.UInt32(0), mi.Float(u), mi.Float(1.0)), cond=cond, body=body,
                                  label="light_tree")
 
-        def members(self, node, slot, active=True):
-            """The luminaire in ``slot`` (0 … cluster − 1) of leaf ``node`` and whether there is one."""
-            count = dr.gather(mi.UInt32, self.count, node, active)
-            present = mi.Bool(active) & (slot < count)
-            first = dr.gather(mi.UInt32, self.first, node, active)
-            return dr.gather(mi.UInt32, self.order, first + slot, present), present
-
         def leaf_probabilities(self, p, n):
             """{leaf node: probability of reaching it} at receivers p, walking each leaf's path."""
             n = mi.Vector3f(n)
