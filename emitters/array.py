@@ -27,6 +27,9 @@ selection : string, default "tree"
     ``"tree"`` (above); ``"exact"``: pᵢ ∝ Yᵢ Iᵢ(ωᵢ)/dᵢ² · (max(n·ωᵢ, 0) + 0.05), the unoccluded
     illuminance of every member at the shading point (the best choice without visibility, at
     O(N) per sample); ``"uniform"``: 1/N (for comparison).
+cluster : integer, default 16
+    Members per light-tree leaf; the tree picks a leaf, then one of its members by the exact
+    weight above (1 … 64).
 
 ``photometric_direct`` sums every member, as it does separate luminaires.
 """

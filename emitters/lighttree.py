@@ -59,7 +59,7 @@ def profile(solid):
 
 def _widen(fine, degrees):
     """max of a 1°-grid profile over ±degrees around each angle."""
-    k = int(math.ceil(degrees))
+    k = int(math.ceil(degrees - 1e-3))      # axes equal but for rounding (1e-8 rad) widen nothing
     if k <= 0:
         return fine
     padded = np.concatenate([np.full(k, fine[0]), fine, np.full(k, fine[-1])])

@@ -135,6 +135,10 @@ def main(argv=None):
         serial = np.array(mi.render(load(mi, spec, fmt, parallel=False), seed=3))
         out["emitters"].append(len({id(e) for e in scene.emitters()}))
         out["diff_parallel"].append(relative_difference(img, serial))
+        if args.kinds == "array":
+            # The formats' rotations differ by float rounding (1e-8), which moves an importance
+            # sampler's choices in a few samples: compare them on the deterministic integrator.
+            img = np.array(mi.render(scene, integrator=mi.load_dict({"type": "photometric_direct"}), seed=3))
         images.append(img)
         del scene
     out["diff_formats"] = relative_difference(images[0], images[1])
