@@ -54,8 +54,9 @@ PLUGIN = "photometric_area"
 
 
 def define(mi, dr):
-    from .common import (color_norm, from_frame, load_emission, luminaire_frame, opaque_rows, offset_origin, plugin_error, put_emission,
-                         reload_file, shares_luminaire, spectral_tools, subdivision_settings, to_frame)
+    from .common import (color_norm, from_frame, load_emission, luminaire_frame, opaque_rows, offset_origin,
+                         plugin_error, put_emission, reload_file, shares_luminaire, spectral_tools,
+                         subdivision_settings, to_frame)
     from .subdivision import PlanarSource
 
     shifted = spectral_tools(mi, dr)

@@ -285,12 +285,21 @@ def from_frame(mi, dr, rows, v):
     return mi.Vector3f(rows[0] * v.x + rows[1] * v.y + rows[2] * v.z)
 
 
-def opaque_rows(rows):
-    """The rows of a 3×3 numpy rotation as opaque Dr.Jit vectors (for ``to_frame`` /
-    ``from_frame``): kernels read them as data, so a rotated luminaire compiles nothing."""
+def opaque(x):
+    """A numpy 3-vector or scalar as an opaque Dr.Jit ``Vector3f`` / ``Float``: kernels read it
+    as data, so a new value (a moved or rotated luminaire) compiles nothing."""
     import mitsuba as mi
     import drjit as dr
-    return tuple(mi.Vector3f(*[dr.opaque(mi.Float, float(c)) for c in row]) for row in np.asarray(rows))
+    x = np.asarray(x, dtype=np.float64)
+    if x.ndim:
+        return mi.Vector3f(*[dr.opaque(mi.Float, float(c)) for c in x])
+    return dr.opaque(mi.Float, float(x))
+
+
+def opaque_rows(rows):
+    """The rows of a 3×3 numpy rotation as opaque Dr.Jit vectors (for ``to_frame`` /
+    ``from_frame``)."""
+    return tuple(opaque(row) for row in np.asarray(rows))
 
 
 def offset_origin(mi, dr, p, n, d):

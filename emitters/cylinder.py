@@ -47,9 +47,9 @@ PLUGIN = "photometric_cylinder"
 
 
 def define(mi, dr):
-    from .common import (choice, color_norm, load_emission, reload_file, offset_origin, plugin_error, put_emission,
-                         reconstruction_settings, renamed, shares_luminaire, spectral_tools, to_frame, from_frame, opaque_rows,
-                         subdivision_settings)
+    from .common import (choice, color_norm, from_frame, load_emission, reload_file, offset_origin, opaque_rows,
+                         plugin_error, put_emission, reconstruction_settings, renamed, shares_luminaire,
+                         spectral_tools, subdivision_settings, to_frame)
     from .subdivision import PlanarSource, descend_bintree, normalised_fit, opaque_geometry
 
     shifted = spectral_tools(mi, dr)

@@ -25,15 +25,12 @@ import numpy as np
 
 from photometry import PhotometryError
 
+from .common import opaque
+
 
 def opaque_geometry(**values):
-    """Numpy 3-vectors and scalars as opaque Dr.Jit ``Vector3f`` / ``Float`` (one namespace)."""
-    def one(x):
-        x = np.asarray(x, dtype=np.float64)
-        if x.ndim:
-            return mi.Vector3f(*[dr.opaque(mi.Float, float(c)) for c in x])
-        return dr.opaque(mi.Float, float(x))
-    return types.SimpleNamespace(**{k: one(v) for k, v in values.items()})
+    """Numpy 3-vectors and scalars as opaque Dr.Jit values (``common.opaque``), one namespace."""
+    return types.SimpleNamespace(**{k: opaque(v) for k, v in values.items()})
 
 
 # "solid_angle" is the published cut (both halves subtend the same solid angle: three
