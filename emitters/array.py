@@ -43,7 +43,7 @@ COS_FLOOR = 0.05
 def define(mi, dr):
     from .common import choice, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
     from .lighttree import build, define as define_tree, profile
-    from photometry.solid import stack_octahedral, unit_to_octahedral
+    from photometry.solid import stack_octahedral
 
     LightTree = define_tree(mi, dr)
     shifted = spectral_tools(mi, dr)
@@ -162,16 +162,7 @@ def define(mi, dr):
             evaluation, not one per file), where they have one and it fits."""
             self.stack = None
             if len(self.kinds) > 1:
-                stack = stack_octahedral([em.solid if em.luminaire is not None else None for em in self.kinds])
-                if stack is not None:
-                    h, w = stack["table"].shape
-                    self.stack = {"frame": stack["frame"],
-                                  "texture": mi.Texture2f(mi.TensorXf(stack["table"].reshape(h, w, 1)),
-                                                          filter_mode=dr.FilterMode.Linear,
-                                                          wrap_mode=dr.WrapMode.Clamp)}
-                    for key in ("x_scale", "y_offset", "y_scale", "cos_lo", "cos_hi"):
-                        self.stack[key] = mi.Float(stack[key].astype(np.float32))
-                        dr.make_opaque(self.stack[key])
+                self.stack = stack_octahedral([em.solid if em.luminaire is not None else None for em in self.kinds])
 
         @staticmethod
         def _candela(em, local):
@@ -182,23 +173,12 @@ def define(mi, dr):
             if len(self.kinds) == 1:
                 return self._candela(self.kinds[0], local)
             kind = dr.gather(mi.UInt32, self.kind, index, active)
-            if self.stack is None:
-                value = mi.Float(0.0)
-                for k, em in enumerate(self.kinds):
-                    value = dr.select(kind == k, self._candela(em, local), value)
-                return value
-            st = self.stack
-            frame, comps = st["frame"], (local.x, local.y, local.z)
-            u = [sum(comps[i] * float(frame[i][j]) for i in range(3) if frame[i][j] != 0.0) for j in range(3)]
-            px, py = unit_to_octahedral(u)
-
-            def get(key):
-                return dr.gather(mi.Float, st[key], kind, active)
-            x = dr.fma(px, 0.5, 0.5) * get("x_scale")
-            y = dr.fma(dr.fma(py, 0.5, 0.5), get("y_scale"), get("y_offset"))
-            value = st["texture"].eval(mi.Point2f(x, y), active)[0]
-            cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
-            return dr.select((cz >= get("cos_lo") - 1e-6) & (cz <= get("cos_hi") + 1e-6), value, 0.0)
+            if self.stack is not None:
+                return self.stack.evaluate_drjit(local, kind, active)
+            value = mi.Float(0.0)
+            for k, em in enumerate(self.kinds):
+                value = dr.select(kind == k, self._candela(em, local), value)
+            return value
 
         def _emission(self, it, index, given_d, active):
             """Member ``index``'s position, unit direction to it, squared distance and what it

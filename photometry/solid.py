@@ -27,6 +27,25 @@ def _backend_types(d):
     return Float, module.UInt32, module.Array2f, getattr(module, "Texture2f", None), module.TensorXf
 
 
+def _canonical_drjit(frame, d):
+    """Dr.Jit direction d in a solid's canonical frame (``frame``: numpy 3×3, zeros skipped)."""
+    comps = (d.x, d.y, d.z)
+    return [sum(comps[k] * float(frame[k][j]) for k in range(3) if frame[k][j] != 0.0) for j in range(3)]
+
+
+def _octahedral_texture(table, Texture2f, TensorXf):
+    import drjit as dr
+    h, w = table.shape
+    return Texture2f(TensorXf(table.astype(np.float32).reshape(h, w, 1)), filter_mode=dr.FilterMode.Linear,
+                     wrap_mode=dr.WrapMode.Clamp)
+
+
+def _in_cos_range(dr, u, lo, hi):
+    """cos θ of the direction u within [lo, hi] (the measured range), without an arccosine."""
+    cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
+    return (cz >= lo - 1e-6) & (cz <= hi + 1e-6)
+
+
 class _Stack:
     """(θ, φ) cell lists of one level for the Dr.Jit evaluation, built in numpy."""
 
@@ -154,9 +173,7 @@ class Solid:
         return self._device[key]
 
     def _to_canonical_drjit(self, d):
-        F = self.frame
-        comps = (d.x, d.y, d.z)
-        return [sum(comps[k] * float(F[k][j]) for k in range(3) if F[k][j] != 0.0) for j in range(3)]
+        return _canonical_drjit(self.frame, d)
 
     def _covered_drjit(self, dr, u, Float):
         theta = dr.atan2(dr.sqrt(dr.fma(u[0], u[0], u[1] * u[1])), u[2])
@@ -350,43 +367,64 @@ def _bake_values(solid, u):
 
 
 def stack_octahedral(solids, budget=1 << 24):
-    """The octahedral tables of baked solids in one texture, so that luminaires of several files
-    are read with one lookup: layer k holds solid k's m_k × m_k table in rows
-    k·(M + 2) + 1 … k·(M + 2) + m_k of an M-wide table (M the largest m_k), framed by copies of its
-    edge rows and columns, so that a bilinear lookup at the mapped coordinate equals the solid's own
-    clamped lookup. ``None`` (isotropic) is a layer of ones. Returns None when a solid has no
-    octahedral table, the solids' frames differ, or the stack would exceed ``budget`` values.
-
-    Returns a dict: ``table`` (H, M) float32; per layer ``x_scale`` (m_k/M), ``y_offset`` and
-    ``y_scale`` (normalised rows), ``cos_lo``/``cos_hi`` (measured range, ±2 when full); ``frame``."""
+    """The octahedral tables of baked solids in one texture (``StackedOctahedral``), so that
+    luminaires of several files are read with one lookup; None when a solid has no octahedral
+    table, the solids' frames differ, or the stack would exceed ``budget`` values."""
     frames = [s.frame for s in solids if s is not None]
     if any(s is not None and getattr(s, "octahedral", None) is None for s in solids):
         return None
     if frames and any(not np.array_equal(f, frames[0]) for f in frames):
         return None
-    tables = [np.ones((2, 2)) if s is None else s.octahedral for s in solids]
-    width = max(t.shape[0] for t in tables)
-    rows = width + 2
-    if len(tables) * rows * width > budget:
+    width = max([2] + [s.octahedral.shape[0] for s in solids if s is not None])
+    if len(solids) * (width + 2) * width > budget:
         return None
-    stack = np.empty((len(tables) * rows, width), dtype=np.float32)
-    out = {"x_scale": [], "y_offset": [], "y_scale": [], "cos_lo": [], "cos_hi": []}
-    height = float(stack.shape[0])
-    for k, (s, t) in enumerate(zip(solids, tables)):
-        m = t.shape[0]
-        layer = np.pad(t, ((1, rows - 1 - m), (0, width - m)), mode="edge")
-        stack[k * rows:(k + 1) * rows] = layer
-        out["x_scale"].append(m / width)
-        out["y_offset"].append((k * rows + 1) / height)
-        out["y_scale"].append(m / height)
-        full = s is None or (s.domain.theta0 <= 0.0 and s.domain.theta1 >= math.pi)
-        lo, hi = (-2.0, 2.0) if full else s.cos_range
-        out["cos_lo"].append(lo)
-        out["cos_hi"].append(hi)
-    out = {k: np.array(v) for k, v in out.items()}
-    out["table"] = stack
-    out["frame"] = frames[0] if frames else np.eye(3)
-    return out
+    return StackedOctahedral(solids, frames[0] if frames else np.eye(3))
+
+
+class StackedOctahedral:
+    """Layer k holds solid k's m_k × m_k octahedral table in rows k·(M + 2) + 1 … k·(M + 2) + m_k
+    of an M-wide table (M the largest m_k), framed by copies of its edge rows and columns, so that
+    a bilinear lookup at the mapped coordinate equals the solid's own clamped lookup
+    (``BakedSolid``). ``None`` (isotropic) is a layer of ones. All solids share ``frame``."""
+
+    def __init__(self, solids, frame):
+        self.frame = frame
+        tables = [np.ones((2, 2)) if s is None else s.octahedral for s in solids]
+        width = max(t.shape[0] for t in tables)
+        rows = width + 2
+        self.table = np.empty((len(tables) * rows, width), dtype=np.float32)
+        params = {"x_scale": [], "y_offset": [], "y_scale": [], "cos_lo": [], "cos_hi": []}
+        height = float(self.table.shape[0])
+        for k, (s, t) in enumerate(zip(solids, tables)):
+            m = t.shape[0]
+            self.table[k * rows:(k + 1) * rows] = np.pad(t, ((1, rows - 1 - m), (0, width - m)), mode="edge")
+            params["x_scale"].append(m / width)
+            params["y_offset"].append((k * rows + 1) / height)
+            params["y_scale"].append(m / height)
+            full = s is None or (s.domain.theta0 <= 0.0 and s.domain.theta1 >= math.pi)
+            lo, hi = (-2.0, 2.0) if full else s.cos_range       # ±2: no range test
+            params["cos_lo"].append(lo)
+            params["cos_hi"].append(hi)
+        self.params = {k: np.array(v, dtype=np.float32) for k, v in params.items()}
+        self._device = {}
+
+    def evaluate_drjit(self, d, layer, active=True):
+        """Candela of solid ``layer`` (a Dr.Jit UInt32 per lane) toward luminaire-frame d."""
+        import drjit as dr
+        Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(d)
+        if Float not in self._device:
+            self._device[Float] = (_octahedral_texture(self.table, Texture2f, TensorXf),
+                                   {k: Float(v) for k, v in self.params.items()})
+        tex, params = self._device[Float]
+
+        def get(key):
+            return dr.gather(Float, params[key], layer, active)
+        u = _canonical_drjit(self.frame, d)
+        px, py = unit_to_octahedral(u)
+        x = dr.fma(px, 0.5, 0.5) * get("x_scale")
+        y = dr.fma(dr.fma(py, 0.5, 0.5), get("y_scale"), get("y_offset"))
+        value = tex.eval(Array2f(x, y), active)[0]
+        return dr.select(_in_cos_range(dr, u, get("cos_lo"), get("cos_hi")), value, 0.0)
 
 
 class BakedSolid:
@@ -490,9 +528,7 @@ class BakedSolid:
         Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(d)
         key = ("octahedral", Float)
         if key not in self._device:
-            m = self.octahedral.shape[0]
-            data = TensorXf(self.octahedral.astype(np.float32).reshape(m, m, 1))
-            self._device[key] = Texture2f(data, filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp)
+            self._device[key] = _octahedral_texture(self.octahedral, Texture2f, TensorXf)
         tex = self._device[key]
         u = self.solid._to_canonical_drjit(d)
         px, py = unit_to_octahedral(u)
@@ -500,10 +536,8 @@ class BakedSolid:
         dom = self.domain
         if dom.theta0 <= 0.0 and dom.theta1 >= math.pi:
             return value
-        # cos θ of the direction against the measured range, without an arccosine.
-        cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
         lo, hi = self.cos_range
-        return dr.select((cz >= lo - 1e-6) & (cz <= hi + 1e-6), value, 0.0)
+        return dr.select(_in_cos_range(dr, u, lo, hi), value, 0.0)
 
     def evaluate_drjit(self, d, active=True):
         import drjit as dr
