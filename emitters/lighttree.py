@@ -120,7 +120,7 @@ def build(positions, axes, luminance, profiles, cluster=16):
     return {"child": get("child").astype(np.uint32), "first": get("first").astype(np.uint32),
             "count": get("count").astype(np.uint32), "order": np.array(order, dtype=np.uint32),
             "lo": get("lo"), "hi": get("hi"), "axis": get("axis"), "profile": get("profile"),
-            "leaves": leaves, "cluster": int(cluster)}
+            "leaves": leaves}
 
 
 def importance_numpy(tree, node, p, n):
@@ -158,20 +158,19 @@ def define(mi, dr):
             v = lambda x: mi.Vector3f(f(x[:, 0]), f(x[:, 1]), f(x[:, 2]))            # noqa: E731
             self.child, self.first = mi.UInt32(arrays["child"]), mi.UInt32(arrays["first"])
             self.count, self.order = mi.UInt32(arrays["count"]), mi.UInt32(arrays["order"])
+            # (from numpy: evaluated arrays, which kernels read as data)
             self.center = v(0.5 * (arrays["lo"] + arrays["hi"]))
-            self.r2 = f(0.25 * np.sum((arrays["hi"] - arrays["lo"]) ** 2, axis=1))
             self.half = v(0.5 * (arrays["hi"] - arrays["lo"]))
             self.axis, self.profile = v(arrays["axis"]), f(arrays["profile"])
             self.peak = f(arrays["profile"].max(axis=1))
-            dr.make_opaque(self.child, self.first, self.count, self.order, self.center, self.r2, self.axis,
-                           self.profile, self.peak)
 
         def importance(self, node, p, n, has_normal, active):
             def get(tp, x):
                 return dr.gather(tp, x, node, active)
             d = mi.Vector3f(p) - get(mi.Vector3f, self.center)
             d2 = dr.squared_norm(d)
-            r2 = get(mi.Float, self.r2)
+            half = get(mi.Vector3f, self.half)
+            r2 = dr.squared_norm(half)                       # the bounding sphere's radius²
             wi = dr.select(d2 > 0, d * dr.rsqrt(dr.maximum(d2, 1e-30)), mi.Vector3f(0.0, 0.0, 1.0))
             inside = d2 <= r2
             sin2_b = dr.minimum(r2 / dr.maximum(d2, 1e-30), 1.0)
@@ -187,7 +186,7 @@ def define(mi, dr):
                                dr.fma(cos_i, cos_b, dr.safe_sqrt(1.0 - cos_i * cos_i) * sin_b))
             factor = dr.select(has_normal, dr.maximum(cos_ip, 0.0) + EPSILON_COS, 1.0)
             # 1/d² between the box's nearest and farthest points (as Cycles' light tree does)
-            ad, half = dr.abs(d), get(mi.Vector3f, self.half)
+            ad = dr.abs(d)
             near = dr.maximum(dr.squared_norm(dr.maximum(ad - half, 0.0)), dr.maximum(NEAR_FLOOR * r2, 1e-8))
             far = dr.maximum(dr.squared_norm(ad + half), 1e-8)
             return value * 0.5 * (dr.rcp(near) + dr.rcp(far)) * factor
