@@ -127,6 +127,8 @@ def define(mi, dr):
                 mi.Float((flux if flux.sum() > 0 else np.ones(len(ems))).astype(np.float32)))
             self.tree = None
             if self.selection == "tree":
+                # Read from the members (evaluated), not from self.position: this may run inside
+                # Mitsuba's symbolic call, where the concatenated arrays cannot be read back.
                 pos = np.array([[float(dr.detach(em.position[c])[0]) for c in range(3)] for em in ems])
                 axes = np.array([[float(dr.detach(em.rows[2][c])[0]) for c in range(3)] for em in ems])
                 self.tree = LightTree(build(pos, axes, self.luminance, [solid_profile(em.solid) for em in ems],
@@ -369,13 +371,11 @@ def define(mi, dr):
                     best = dr.select(closer, d2, best)
                     index = dr.select(closer, mi.UInt32(i), index)
             rows = [dr.gather(mi.Vector3f, r, index, active) for r in self.rows]
-            norm2 = dr.squared_norm(si.wi)
-
-            def emit(em, on):
-                wavelengths, weight = em.intensity.sample_spectrum(si, shifted(sample), on)
-                return wavelengths, weight * dr.select(norm2 > 0, self._candela(em, to_frame(mi, dr, rows, si.wi)), 1.0)
-            wavelengths, weight = self._by_kind(index, active, emit)
-            return wavelengths, weight * dr.gather(mi.Float, self.factor, index, active)
+            candela = self._candela_of(index, to_frame(mi, dr, rows, si.wi), active)
+            wavelengths, weight = self._by_kind(index, active,
+                                                lambda em, on: em.intensity.sample_spectrum(si, shifted(sample), on))
+            factor = dr.gather(mi.Float, self.factor, index, active)
+            return wavelengths, weight * factor * dr.select(dr.squared_norm(si.wi) > 0, candela, 1.0)
 
         def bbox(self):
             box = mi.ScalarBoundingBox3f()
