@@ -105,7 +105,6 @@ def lux(mi, dr, scene, integrator, si, spectral_samples=16, active=True):
 
 def compute(mi, dr, scene, integrator, points, normal):
     """Lux at (N, 3) points with one normal (numpy)."""
-    import drjit as dr
     return np.array(lux(mi, dr, scene, integrator, receivers(mi, dr, points, normal)), dtype=np.float64)
 
 

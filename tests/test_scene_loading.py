@@ -10,6 +10,7 @@ import sys
 import numpy as np
 import pytest
 
+import drjit as dr
 import emitters
 import mitsuba as mi
 from _loading import FILES, luminaires
@@ -50,7 +51,7 @@ def rgb():
 
 
 def floor_lux(scene, points):
-    return compute(mi, None, scene, mi.load_dict({"type": "photometric_direct"}), points, (0.0, 0.0, 1.0))
+    return compute(mi, dr, scene, mi.load_dict({"type": "photometric_direct"}), points, (0.0, 0.0, 1.0))
 
 
 def identical(kind, n):
