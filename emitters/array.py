@@ -37,12 +37,11 @@ cluster : integer, default 16
 import numpy as np
 
 PLUGIN = "photometric_array"
-COS_FLOOR = 0.05
 
 
 def define(mi, dr):
     from .common import choice, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
-    from .lighttree import build, define as define_tree, profile
+    from .lighttree import EPSILON_COS, build, define as define_tree, profile
     from photometry.solid import stack_octahedral
 
     LightTree = define_tree(mi, dr)
@@ -222,7 +221,7 @@ def define(mi, dr):
             w = d * inv_dist
             candela = self._candela_of(index, to_frame(mi, dr, rows, -w), active)
             n = mi.Vector3f(it.n)
-            cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + COS_FLOOR, 1.0)
+            cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + EPSILON_COS, 1.0)
             value = dr.gather(mi.Float, self.luma, index, active) * candela * inv_dist * inv_dist * cos
             return dr.select(active & (dist2 > 0), value, 0.0)
 
