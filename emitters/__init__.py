@@ -46,9 +46,10 @@ def _register_current(mi):
     import drjit as dr
     variant = mi.variant()
     if variant not in _REGISTERED:
-        from . import area, array, cylinder, direct, point
+        from . import area, array, cylinder, direct, panels, point
         classes = {"photometric_point": point.define(mi, dr), "photometric_area": area.define(mi, dr),
-                   "photometric_cylinder": cylinder.define(mi, dr), "photometric_array": array.define(mi, dr)}
+                   "photometric_cylinder": cylinder.define(mi, dr), "photometric_array": array.define(mi, dr),
+                   "photometric_panels": panels.define(mi, dr)}
         for name, cls in classes.items():
             mi.register_emitter(name, cls)
         integrator = direct.define(mi, dr)

@@ -225,29 +225,6 @@ def define(mi, dr):
             value = dr.gather(mi.Float, self.luma, index, active) * candela * inv_dist * inv_dist * cos
             return dr.select(active & (dist2 > 0), value, 0.0)
 
-        def _stream_pick(self, it, count, member, u, active):
-            """A member ∝ its exact weight among ``member(j)``, j < count, in one symbolic loop (one
-            weight evaluation per candidate, compact code however many there are): candidate j
-            replaces the choice with probability w_j / (w_0 + … + w_j), which leaves each one
-            chosen with probability w_j / W, u rescaled at each step. Returns (member, w/W); where
-            every weight is 0 (nothing lights the point), the first candidate and 1/count."""
-            def cond(j, total, u, index, weight):
-                return active & (j < count)
-
-            def body(j, total, u, index, weight):
-                candidate = member(j)
-                w = self._weight(it, candidate, active)
-                total = total + w
-                p = dr.select(total > 0, w / dr.maximum(total, 1e-38), 0.0)
-                take = (w > 0) & (u < p)
-                u = dr.select(take, u / dr.maximum(p, 1e-38), (u - p) / dr.maximum(1.0 - p, 1e-38))
-                return (j + 1, total, dr.clip(u, 0.0, 0.99999994), dr.select(take, candidate, index),
-                        dr.select(take, w, weight))
-            state = (mi.UInt32(0), mi.Float(0.0), mi.Float(u), member(mi.UInt32(0)), mi.Float(0.0))
-            _, total, _, index, weight = dr.while_loop(state=state, cond=cond, body=body, label="array_pick")
-            return index, dr.select(total > 0, weight / dr.maximum(total, 1e-38),
-                                    dr.rcp(mi.Float(dr.maximum(count, 1))))
-
         def _choose(self, it, sample, active):
             """A member for each lane, its probability and, where known, its emission."""
             self._prepare()
@@ -255,14 +232,16 @@ def define(mi, dr):
             if self.selection == "uniform":
                 return mi.UInt32(dr.minimum(sample.x * n_members, n_members - 1)), mi.Float(1.0 / n_members), None
             if self.selection == "exact":
-                index, prob = self._stream_pick(it, mi.UInt32(n_members), lambda j: j, sample.x, active)
+                index, prob, _ = LightTree.stream_pick(lambda i: self._weight(it, i, active), mi.UInt32(n_members),
+                                                       lambda j: j, sample.x, active)
                 return index, prob, None
             # The tree uses sample.x, the choice inside its leaf sample.y (fresh bits).
             node, _, prob = self.tree.sample(it.p, it.n, sample.x, active)
             count = dr.gather(mi.UInt32, self.tree.count, node, active)
             first = dr.gather(mi.UInt32, self.tree.first, node, active)
-            index, share = self._stream_pick(it, count, lambda j: dr.gather(mi.UInt32, self.tree.order, first + j, active),
-                                             sample.y, active)
+            index, share, _ = LightTree.stream_pick(lambda i: self._weight(it, i, active), count,
+                                                    lambda j: dr.gather(mi.UInt32, self.tree.order, first + j, active),
+                                                    sample.y, active)
             return index, prob * share, None
 
         def selection_pdfs(self, it, active=True):

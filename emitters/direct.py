@@ -198,6 +198,20 @@ def define(mi, dr):
             return sum((self._point(scene, m, si, brdf, active) for m in em.walk_members()),
                        dr.zeros(mi.Spectrum, dr.width(si.p)))
 
+        def _panels(self, scene, em, si, brdf, active):
+            """Every panel of a ``photometric_panels`` mesh, one after the other in a symbolic loop
+            (one walk in the code, whatever the count)."""
+            count = em.walk_count()
+            active = mi.Bool(active)
+
+            def body(i, total):
+                src, radiance = em.walk_panel(i, self.settings)
+                leaves = PlanarLeaves(src, si, self.settings["leaf"], radiance)
+                return i + 1, total + self._walk(scene, si, brdf, leaves, leaves.go & active)
+            _, total = dr.while_loop(state=(mi.UInt32(0), dr.zeros(mi.Spectrum, dr.width(si.p))),
+                                     cond=lambda i, total: i < count, body=body, label="panels")
+            return total
+
         def _source(self, geo):
             """This integrator's bintree over a planar source (its own threshold and depth)."""
             return PlanarSource(geo.o, geo.U, geo.V, geo.n, disk=geo.disk, threshold_sr=self.settings["threshold_sr"],
@@ -333,7 +347,8 @@ def define(mi, dr):
             when a sampler is given, else they are left out."""
             result = dr.zeros(mi.Spectrum, dr.width(si.p))
             self._stats = []
-            walks = {"point": self._point, "planar": self._area, "tube": self._tube, "array": self._array}
+            walks = {"point": self._point, "planar": self._area, "tube": self._tube, "array": self._array,
+                     "panels": self._panels}
             for em in scene.emitters():
                 kind = getattr(em, "walk_kind", None)         # this project's luminaires
                 if kind in walks:

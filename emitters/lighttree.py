@@ -150,7 +150,8 @@ def importance_numpy(tree, node, p, n):
 
 
 def define(mi, dr):
-    """Dr.Jit side of the tree: ``LightTree(arrays)`` with ``sample`` and ``leaf_probabilities``."""
+    """Dr.Jit side of the tree: ``LightTree(arrays)`` with ``sample``, ``pdf``, ``leaf_probabilities``
+    and the choice inside a leaf (``stream_pick``, ``leaf_share``)."""
     class LightTree:
         def __init__(self, arrays):
             self.numpy = arrays
@@ -218,6 +219,61 @@ def define(mi, dr):
 
             return dr.while_loop(state=(mi.UInt32(0), mi.Float(u), mi.Float(1.0)), cond=cond, body=body,
                                  label="light_tree")
+
+        def pdf(self, p, n, rank, active=True):
+            """Probability of reaching the leaf that holds ``order[rank]`` at receivers p: the
+            walk ``sample`` takes, each step toward the child whose range of ``order`` holds
+            rank (the left child's members end where the right child's begin)."""
+            n = mi.Vector3f(n)
+            has_normal = dr.squared_norm(n) > 0
+            active = mi.Bool(active)
+
+            def cond(node, prob):
+                return active & (dr.gather(mi.UInt32, self.child, node, active) != 0)
+
+            def body(node, prob):
+                left, right, p_left = self._split(node, p, n, has_normal, active)
+                go_left = rank < dr.gather(mi.UInt32, self.first, right, active)
+                return dr.select(go_left, left, right), prob * dr.select(go_left, p_left, 1.0 - p_left)
+
+            return dr.while_loop(state=(mi.UInt32(0), mi.Float(1.0)), cond=cond, body=body,
+                                 label="light_tree_pdf")
+
+        @staticmethod
+        def stream_pick(weight, count, member, u, active):
+            """A member ∝ ``weight(member(j))`` among j < count, in one symbolic loop (one weight
+            evaluation per candidate, compact code however many there are): candidate j replaces
+            the choice with probability w_j / (w_0 + … + w_j), which leaves each one chosen with
+            probability w_j / W, u rescaled at each step. Returns (member, w/W, u rescaled); where
+            every weight is 0 (nothing lights the point), the first candidate and 1/count."""
+            def cond(j, total, u, index, w_index):
+                return active & (j < count)
+
+            def body(j, total, u, index, w_index):
+                candidate = member(j)
+                w = weight(candidate)
+                total = total + w
+                p = dr.select(total > 0, w / dr.maximum(total, 1e-38), 0.0)
+                take = (w > 0) & (u < p)
+                u = dr.select(take, u / dr.maximum(p, 1e-38), (u - p) / dr.maximum(1.0 - p, 1e-38))
+                return (j + 1, total, dr.clip(u, 0.0, 0.99999994), dr.select(take, candidate, index),
+                        dr.select(take, w, w_index))
+            state = (mi.UInt32(0), mi.Float(0.0), mi.Float(u), member(mi.UInt32(0)), mi.Float(0.0))
+            _, total, u, index, w_index = dr.while_loop(state=state, cond=cond, body=body, label="leaf_pick")
+            share = dr.select(total > 0, w_index / dr.maximum(total, 1e-38), dr.rcp(mi.Float(dr.maximum(count, 1))))
+            return index, share, u
+
+        @staticmethod
+        def leaf_share(weight, count, member, target, active):
+            """``weight(target)`` / Σ_j<count ``weight(member(j))`` (1/count where all are 0): the
+            probability ``stream_pick`` gives ``target``."""
+            def cond(j, total):
+                return active & (j < count)
+
+            def body(j, total):
+                return j + 1, total + weight(member(j))
+            _, total = dr.while_loop(state=(mi.UInt32(0), mi.Float(0.0)), cond=cond, body=body, label="leaf_share")
+            return dr.select(total > 0, weight(target) / dr.maximum(total, 1e-38), dr.rcp(mi.Float(dr.maximum(count, 1))))
 
         def leaf_probabilities(self, p, n):
             """{leaf node: probability of reaching it} at receivers p, walking each leaf's path."""

@@ -8,7 +8,8 @@ N luminaires on a grid 1 m apart, 3 m over a floor, aimed down; 256², path trac
 of 4 files) against N built-in ``point``; ``array``: one ``photometric_array`` of N members (light
 tree selection, of one file and of 4 files; and uniform selection) against N ``point``;
 ``area``: N ``photometric_area`` 0.3 m panels against N built-in ``area``
-lights on the same rectangles. A built-in/built-in pair in the same run is the control for the
+lights on the same rectangles; ``panels``: the same panels as one ``photometric_panels`` mesh per
+file (light tree selection, of one file and of 4 files; and uniform selection). A built-in/built-in pair in the same run is the control for the
 machine's noise. Reconstruction cache off, so "load" includes one fit per distinct file.
 """
 
@@ -30,8 +31,10 @@ def child(n, light, files, spp, res):
 
     import drjit as dr
     import mitsuba as mi
+    import numpy as np
     mi.set_variant("llvm_ad_rgb")
     import emitters
+    from emitters.panels import panels_mesh
     emitters.register()
     T = mi.ScalarTransform4f
     side = max(1, int(round(n ** 0.5)))
@@ -54,6 +57,10 @@ def child(n, light, files, spp, res):
             selection = "uniform" if light.endswith("uniform") else "tree"
             scene.setdefault("lamps", {"type": "photometric_array", "selection": selection})[f"l{i}"] = \
                 {"type": "photometric_point", "filename": f, "to_world": pose}
+        elif light.startswith("photometric_panels"):
+            selection = "uniform" if light.endswith("uniform") else "tree"
+            scene.setdefault("panels", {}).setdefault(f, []).append(np.array((pose @ T().scale(0.15)).matrix))
+            scene.setdefault("panel_selection", selection)
         elif light == "area":
             scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
                               "emitter": {"type": "area", "radiance": 500.0}}
@@ -61,6 +68,10 @@ def child(n, light, files, spp, res):
             scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
                               "emitter": {"type": "photometric_area", "filename": f}}
     start = time.perf_counter()
+    selection = scene.pop("panel_selection", None)
+    for k, (f, poses) in enumerate(scene.pop("panels", {}).items()):
+        scene[f"panels{k}"] = panels_mesh(mi, poses, {"type": "photometric_panels", "filename": f,
+                                                      "selection": selection})
     s = mi.load_dict(scene)
     load = time.perf_counter() - start
 
@@ -81,7 +92,8 @@ def table(rows):
     """Markdown tables (one per kind) of render-time ratios against the built-ins of the same N."""
     lines = []
     kinds = {"point": ("point", ["photometric_point"]), "array": ("point", ["photometric_array", "photometric_array_uniform"]),
-             "area": ("area", ["photometric_area"])}
+             "area": ("area", ["photometric_area"]),
+             "panels": ("area", ["photometric_panels", "photometric_panels_uniform"])}
     for kind, (builtin, lights) in kinds.items():
         section = [r for r in rows if r.get("kind", kind) == kind]
         ns = sorted({r["n"] for r in section if r["light"] in lights})
@@ -133,7 +145,9 @@ def main():
         configs = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
                    "array": [("point", 1), ("point", 1), ("photometric_array", 1), ("photometric_array", 4),
                              ("photometric_array_uniform", 1)],
-                   "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)]}[kind]
+                   "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)],
+                   "panels": [("area", 1), ("area", 1), ("photometric_panels", 1), ("photometric_panels", 4),
+                              ("photometric_panels_uniform", 1)]}[kind]
         for n in args.n:
             for light, files in configs:
                 run = subprocess.run([sys.executable, __file__, "--child", str(n), light, str(files), str(args.spp),

@@ -1,0 +1,517 @@
+"""``photometric_panels``: many rectangular luminaires of one file as one mesh and one emitter.
+
+An office ceiling of 200 troffers as 200 ``photometric_area`` emitters is 200 Python emitters,
+each traced on every render. Here the troffers are the quads of one mesh carrying one emitter:
+the render traces one emitter whatever the count, each lane reading its luminaire's corners from
+the mesh, and the luminaire of each light sample is chosen by importance (the light tree of
+``photometric_array``) or uniformly. Each luminaire then is a ``photometric_area`` rectangle:
+the same solid-angle bintree, the same radiance, the same frame.
+
+The mesh (``panels_mesh`` in Python, ``write_panels_ply`` for XML) holds luminaire i as vertices
+4i … 4i+3 = o, o+U, o+U+V, o+V (a Mitsuba ``rectangle``'s corners (−1,−1), (1,−1), (1,1), (−1,1)
+under its to_world), faces 2i and 2i+1, texture coordinates (2i + s, t) for (s, t) ∈ [0, 1]²:
+a point that Mitsuba hands back without its face (MIS's direction samples carry only p and uv)
+names its luminaire by ⌊u/2⌋. The emitter checks this layout at first use.
+
+Parameters
+----------
+filename : string, optional
+    IES LM-63 or EULUMDAT file shared by every panel. Without it the panels are Lambertian.
+radiance, intensity, scale, grazing_cos, threshold_sr, subdivision_depth, split, point_ratio,
+tilt_deg, levels, tolerance, mode, method, resolution
+    As for ``photometric_area``.
+dimming : string, optional
+    One non-negative factor per panel ("1 0.5 …"); ``mi.traverse`` exposes it as a Float array
+    of the panel count (differentiable), the panels' corners as the mesh's ``vertex_positions``.
+selection : string, default "tree"
+    ``"tree"``: a light tree over the panels' centres, nadir directions and profiles, then one
+    panel of the leaf by its unoccluded illuminance estimate (exact probabilities, so MIS and
+    every integrator stay unbiased); ``"uniform"``: 1/N, as Mitsuba picks its emitters.
+cluster : integer, default 8
+    Panels per light-tree leaf (1 … 64).
+
+Frame: each panel's nadir is its normal (U × V), C = 0° along U, C = 90° along −V (as
+``photometric_area`` on a rectangle with the same to_world).
+"""
+
+import numpy as np
+
+import photometry
+
+PLUGIN = "photometric_panels"
+CORNERS = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]])
+
+
+def panel_arrays(to_worlds):
+    """Vertices (4N × 3), faces (2N × 3) and texture coordinates (4N × 2) of N rectangles given
+    by their 4 × 4 to_world matrices (numpy)."""
+    m = np.asarray(to_worlds, dtype=np.float64).reshape(-1, 4, 4)
+    if not len(m):
+        raise photometry.PhotometryError(f"{PLUGIN}: needs at least one panel")
+    vertices = np.einsum("nij,kj->nki", m[:, :3, :3], CORNERS) + m[:, None, :3, 3]
+    base = 4 * np.arange(len(m))[:, None]
+    faces = np.concatenate([base + [0, 1, 2], base + [0, 2, 3]], axis=1).reshape(-1, 3)
+    st = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    uv = st[None] + np.stack([2.0 * np.arange(len(m)), np.zeros(len(m))], axis=1)[:, None]
+    return vertices.reshape(-1, 3), faces.astype(np.uint32), uv.reshape(-1, 2)
+
+
+def panels_mesh(mi, to_worlds, emitter=None, bsdf=None, name="panels"):
+    """A Mitsuba mesh of N rectangles (``to_worlds``), carrying ``emitter`` (a dict or a loaded
+    ``photometric_panels``) and ``bsdf``; put it in a scene dict as any shape."""
+    import mitsuba as mi_
+    vertices, faces, uv = panel_arrays(to_worlds)
+    props = mi.Properties()
+    if emitter is not None:
+        props["emitter"] = mi_.load_dict(emitter) if isinstance(emitter, dict) else emitter
+    if bsdf is not None:
+        props["bsdf"] = mi_.load_dict(bsdf) if isinstance(bsdf, dict) else bsdf
+    mesh = mi.Mesh(name, len(vertices), len(faces), props, has_vertex_normals=False, has_vertex_texcoords=True)
+    params = mi.traverse(mesh)
+    params["vertex_positions"] = mi.Float(vertices.astype(np.float32).ravel())
+    params["faces"] = mi.UInt32(faces.ravel())
+    params["vertex_texcoords"] = mi.Float(uv.astype(np.float32).ravel())
+    params.update()
+    return mesh
+
+
+def write_panels_ply(path, to_worlds):
+    """The panels' mesh as a binary PLY (positions, texture coordinates, faces) for
+    ``<shape type="ply">`` with a nested ``photometric_panels``."""
+    vertices, faces, uv = panel_arrays(to_worlds)
+    header = ("ply\nformat binary_little_endian 1.0\n"
+              f"element vertex {len(vertices)}\nproperty float x\nproperty float y\nproperty float z\n"
+              "property float u\nproperty float v\n"
+              f"element face {len(faces)}\nproperty list uchar int vertex_indices\nend_header\n")
+    vert = np.concatenate([vertices, uv], axis=1).astype("<f4")
+    face = np.zeros(len(faces), dtype=[("n", "u1"), ("i", "<i4", 3)])
+    face["n"], face["i"] = 3, faces
+    with open(path, "wb") as f:
+        f.write(header.encode("ascii"))
+        f.write(vert.tobytes())
+        f.write(face.tobytes())
+
+
+def check_layout(vertices, faces, uv, where):
+    """Refuse a mesh that is not a list of panels in ``panel_arrays``' layout (numpy)."""
+    def bad(problem):
+        return photometry.PhotometryError(f"{PLUGIN}: the mesh {where} {problem} (make it with "
+                                          "emitters.panels.panels_mesh or write_panels_ply)")
+    if len(vertices) % 4 or len(vertices) == 0 or len(faces) != len(vertices) // 2:
+        raise bad(f"has {len(vertices)} vertices and {len(faces)} faces, not 4 and 2 per panel")
+    if uv is None or len(uv) != len(vertices):
+        raise bad("has no texture coordinates")
+    count = len(vertices) // 4
+    _, want_faces, want_uv = panel_arrays(np.tile(np.eye(4), (count, 1, 1)))
+    if not np.array_equal(faces, want_faces):
+        raise bad("has its faces in another order")
+    if np.abs(uv - want_uv).max() > 1e-3:
+        raise bad("has other texture coordinates than (2i + s, t) on panel i")
+    q = vertices.reshape(-1, 4, 3)
+    U, V = q[:, 1] - q[:, 0], q[:, 3] - q[:, 0]
+    size = np.maximum(np.linalg.norm(U, axis=1), np.linalg.norm(V, axis=1))
+    area = np.linalg.norm(np.cross(U, V), axis=1)
+    gap = np.linalg.norm(q[:, 0] + q[:, 2] - q[:, 1] - q[:, 3], axis=1)
+    if not np.all(area > 1e-12 * np.maximum(size, 1e-30) ** 2) or not np.all(np.isfinite(area)):
+        raise bad(f"has a panel of zero area (panel {int(np.argmin(area))})")
+    if np.any(gap > 1e-4 * size):
+        raise bad(f"has a panel that is not a parallelogram (panel {int(np.argmax(gap / size))})")
+    return count
+
+
+def define(mi, dr):
+    import types
+
+    from .common import (choice, color_norm, load_emission, offset_origin, plugin_error, put_emission, reload_file,
+                         shares_luminaire, spectral_tools, subdivision_settings, texture_luminance, to_frame,
+                         from_frame)
+    from .lighttree import EPSILON_COS, build, define as define_tree, profile
+    from .subdivision import SPLITS, PlanarSource
+
+    LightTree = define_tree(mi, dr)
+    shifted = spectral_tools(mi, dr)
+
+    class Lanes(PlanarSource):
+        """One panel per lane: ``PlanarSource``'s bintree over geometry gathered per lane."""
+
+        def __init__(self, jit, threshold_sr=0.02, max_depth=20, point_ratio=5.0, split="midpoint"):
+            self.disk = False
+            self.threshold = float(threshold_sr)
+            self.max_depth = int(max_depth)
+            self.point_ratio = float(point_ratio)
+            self.newton_steps = SPLITS[split]
+            self.cos_floor = 0.1
+            self._jit = jit
+            self.N = jit.N
+
+    @shares_luminaire
+    class PhotometricPanels(mi.Emitter):
+        def __init__(self, props):
+            super().__init__(props)
+            self.m_flags = mi.EmitterFlags.Surface
+            self.settings = subdivision_settings(props, PLUGIN, splits=("midpoint", "solid_angle"))
+            self.selection = choice(props, PLUGIN, "selection", ("tree", "uniform"), "tree")
+            self.cluster = props.get("cluster", 8)
+            if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
+                raise plugin_error(PLUGIN, "cluster", f"must be an integer in 1..64, got {self.cluster!r}")
+            self.dimming_text = props.get("dimming", "")
+            load_emission(self, props, PLUGIN)
+            self.dimming = None
+            self._brightness()
+
+        def _brightness(self):
+            """Y of the colour × scale × colour norm, read here and not at first use (which may
+            run inside Mitsuba's symbolic calls, where Dr.Jit results cannot be read back)."""
+            texture = self.radiance if self.luminaire is None else self.intensity
+            factor = float(np.array(dr.detach(self.scale * self.color_norm)).ravel()[0])
+            self.brightness = max(texture_luminance(mi, dr, texture) * factor, 0.0)
+            self.prepared = False
+
+        # -- the mesh ------------------------------------------------------------------------
+        def _mesh(self):
+            shape = self.get_shape()
+            if shape is None or not isinstance(shape, mi.Mesh):
+                kind = "nothing" if shape is None else f"a {shape.class_name().lower()}"
+                raise plugin_error(PLUGIN, "shape", f"must be a mesh of panels (the shape it is nested in), not {kind}")
+            return shape
+
+        def _read_mesh(self):
+            """The mesh's layout checked, the panel count, and the host copy of its corners."""
+            shape = self._mesh()
+            vertices = np.array(shape.vertex_positions_buffer(), dtype=np.float64).reshape(-1, 3)
+            faces = np.array(shape.faces_buffer(), dtype=np.int64).reshape(-1, 3)
+            uv = np.array(shape.vertex_texcoords_buffer(), dtype=np.float64).reshape(-1, 2) \
+                if shape.has_vertex_texcoords() else None
+            self.count = check_layout(vertices, faces, uv, f"'{shape.id()}'")
+            return vertices.reshape(-1, 4, 3)
+
+        def _dimming(self, count):
+            if self.dimming is not None and dr.width(self.dimming) == count:
+                return
+            values = np.ones(count)
+            if self.dimming_text:
+                try:
+                    values = np.array([float(x) for x in str(self.dimming_text).replace(",", " ").split()])
+                except ValueError:
+                    raise plugin_error(PLUGIN, "dimming", f"must be numbers, got {self.dimming_text!r}") from None
+                if len(values) != count or not np.all(values >= 0):
+                    raise plugin_error(PLUGIN, "dimming", f"must be {count} non-negative numbers (one per panel), "
+                                                          f"got {len(values)}")
+            self.dimming = mi.Float(values.astype(np.float32))
+            dr.make_opaque(self.dimming)
+
+        def _prepare(self):
+            """What depends on the mesh as a whole, at first use (host data only: this may run
+            while Mitsuba records its symbolic calls): layout check, dimming, light tree, flux."""
+            if self.prepared:
+                return
+            quads = self._read_mesh()
+            self._dimming(self.count)
+            dim = np.array(dr.detach(self.dimming), dtype=np.float64)
+            U, V = quads[:, 1] - quads[:, 0], quads[:, 3] - quads[:, 0]
+            cross = np.cross(U, V)
+            area = np.linalg.norm(cross, axis=1)
+            luminance = self.brightness * dim
+            if self.luminaire is None:
+                luminance = luminance * area           # Lambertian: candela toward nadir = L·A
+            self.luma = mi.Float(luminance.astype(np.float32))
+            flux = luminance if luminance.sum() > 0 else np.ones(self.count)
+            self.flux_distribution = mi.DiscreteDistribution(mi.Float(flux.astype(np.float32)))
+            self.tree = None
+            if self.selection == "tree":
+                centers = quads.mean(axis=1)
+                axes = cross / area[:, None]
+                shape = profile(self.solid) if self.luminaire is not None else np.maximum(
+                    np.cos(np.radians(np.arange(0.0, 180.01, 1.0))), 0.0)
+                arrays = build(centers, axes, luminance, [shape] * self.count, cluster=self.cluster)
+                self.tree = LightTree(arrays)
+                rank = np.empty(self.count, dtype=np.uint32)
+                rank[arrays["order"]] = np.arange(self.count, dtype=np.uint32)
+                leaf = np.zeros(self.count, dtype=np.uint32)
+                for path in arrays["leaves"]:
+                    node = path[-1]
+                    leaf[arrays["order"][arrays["first"][node]:arrays["first"][node] + arrays["count"][node]]] = node
+                self.rank, self.leaf = mi.UInt32(rank), mi.UInt32(leaf)
+            self.prepared = True
+
+        def _panel(self, index, active, settings=None):
+            """Panel ``index`` of each lane as a bintree source (this emitter's settings, or the
+            ones given) and its luminaire frame (rows), from the mesh's corners (differentiable
+            in them)."""
+            shape = self._mesh()
+            p0 = shape.vertex_position(4 * index, active)
+            U = mi.Vector3f(shape.vertex_position(4 * index + 1, active) - p0)
+            V = mi.Vector3f(shape.vertex_position(4 * index + 3, active) - p0)
+            c = dr.cross(U, V)
+            N = dr.norm(c)
+            inv_N = dr.rcp(N)
+            n = c * inv_N
+            jit = types.SimpleNamespace(o=mi.Vector3f(p0), U=U, V=V, n=n, U_dual=dr.cross(V, n) * inv_N,
+                                        V_dual=dr.cross(n, U) * inv_N, N=N, area=N, inv_area=inv_N,
+                                        lenU=dr.norm(U), lenV=dr.norm(V))
+            x = dr.normalize(U - dr.dot(U, n) * n)
+            settings = settings or self.settings
+            return Lanes(jit, settings["threshold_sr"], settings["max_depth"], settings["point_ratio"],
+                         settings.get("split", "midpoint")), (x, dr.cross(n, x), n)
+
+        @staticmethod
+        def index_of_uv(uv, count):
+            return mi.UInt32(dr.clip(dr.floor(0.5 * uv.x), 0.0, count - 1))
+
+        # -- selection ---------------------------------------------------------------------
+        def _weight(self, it, index, active):
+            """A panel's share in its leaf: Y·I/d² toward the receiver × (receiver cosine + ε),
+            d from the panel's centre, at least its half diagonal."""
+            shape = self._mesh()
+            p0 = dr.detach(shape.vertex_position(4 * index, active))
+            p2 = dr.detach(shape.vertex_position(4 * index + 2, active))
+            d = mi.Vector3f(0.5 * (p0 + p2) - it.p)
+            dist2 = dr.maximum(dr.squared_norm(d), 0.25 * dr.squared_norm(mi.Vector3f(p2 - p0)))
+            w = d * dr.rsqrt(dr.maximum(dr.squared_norm(d), 1e-30))
+            n = mi.Vector3f(it.n)
+            cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + EPSILON_COS, 1.0)
+            _, rows = self._panel(index, active)
+            if self.luminaire is None:
+                candela = dr.maximum(-dr.dot(w, dr.detach(rows[2])), 0.0) + EPSILON_COS
+            else:
+                candela = self.solid.evaluate(to_frame(mi, dr, [dr.detach(r) for r in rows], -w))
+            value = dr.gather(mi.Float, self.luma, index, active) * candela * cos / dist2
+            return dr.select(active, value, 0.0)
+
+        def _choose(self, it, sample, active):
+            """A panel per lane, its probability, and two fresh uniforms for its bintree."""
+            self._prepare()
+            if self.selection == "uniform":
+                x = sample.x * self.count
+                index = mi.UInt32(dr.minimum(x, self.count - 1))
+                return index, mi.Float(1.0 / self.count), mi.Point2f(dr.clip(x - mi.Float(index), 0.0, 0.99999994),
+                                                                       sample.y)
+            node, x, prob = self.tree.sample(it.p, it.n, sample.x, active)
+            count = dr.gather(mi.UInt32, self.tree.count, node, active)
+            first = dr.gather(mi.UInt32, self.tree.first, node, active)
+            index, share, y = LightTree.stream_pick(
+                lambda i: self._weight(it, i, active), count,
+                lambda j: dr.gather(mi.UInt32, self.tree.order, first + j, active), sample.y, active)
+            return index, prob * share, mi.Point2f(x, y)
+
+        def selection_pdf(self, it, index, active=True):
+            """Probability that a light sample at ``it`` picks panel ``index``."""
+            self._prepare()
+            if self.selection == "uniform":
+                return mi.Float(1.0 / self.count)
+            rank = dr.gather(mi.UInt32, self.rank, index, active)
+            _, prob = self.tree.pdf(it.p, it.n, rank, active)
+            node = dr.gather(mi.UInt32, self.leaf, index, active)
+            count = dr.gather(mi.UInt32, self.tree.count, node, active)
+            first = dr.gather(mi.UInt32, self.tree.first, node, active)
+            share = LightTree.leaf_share(lambda i: self._weight(it, i, active), count,
+                                         lambda j: dr.gather(mi.UInt32, self.tree.order, first + j, active),
+                                         index, active)
+            return prob * share
+
+        # -- emission ----------------------------------------------------------------------
+        def _factor(self, index, active):
+            return self.scale * self.color_norm * dr.gather(mi.Float, self.dimming, index, active)
+
+        def _radiance_cos(self, si, src, rows, index, w, cos_s, active):
+            """Radiance × cos θ toward unit world direction w (cos_s = cos θ at the panel)."""
+            factor = self._factor(index, active)
+            if self.luminaire is None:
+                return self.radiance.eval(si, active) * (factor * dr.maximum(cos_s, 0.0))
+            candela = self.solid.evaluate(to_frame(mi, dr, rows, w))
+            cap = dr.minimum(1.0, cos_s / self.grazing_cos)
+            value = self.intensity.eval(si, active) * (factor * candela * cap * src.jit.inv_area)
+            return dr.select(cos_s > 0, value, 0.0)
+
+        def _radiance(self, si, src, rows, index, w, cos_s, active):
+            if self.luminaire is None:
+                return dr.select(cos_s > 0, self.radiance.eval(si, active) * self._factor(index, active), 0.0)
+            return self._radiance_cos(si, src, rows, index, w, cos_s, active) / dr.maximum(cos_s, self.grazing_cos)
+
+        @staticmethod
+        def _si(wavelengths, p, uv):
+            si = dr.zeros(mi.SurfaceInteraction3f)
+            si.wavelengths = wavelengths
+            si.p = p
+            si.uv = uv
+            return si
+
+        # -- what photometric_direct walks -------------------------------------------------
+        walk_kind = "panels"
+
+        def walk_count(self):
+            self._prepare()
+            return self.count
+
+        def walk_panel(self, index, settings):
+            """Panel ``index`` (a UInt32 per lane): its bintree source (with the walk's
+            ``settings``) and its radiance function ``radiance(si, w, cos_s)``."""
+            self._prepare()
+            src, rows = self._panel(index, True, settings)
+            return src, lambda si, w, cos_s: self._radiance(si, src, rows, index, w, cos_s, mi.Bool(True))
+
+        # -- direct sampling ---------------------------------------------------------------
+        def sample_direction(self, it, sample, active=True):
+            index, prob, xi = self._choose(it, sample, active)
+            src, rows = self._panel(index, active)
+            u0, u1, v0, v1, leaf_prob, depth, xi = src.descend(it.p, it.n, xi=(xi.x, xi.y), active=active)
+            u, v, density, _ = src.sample_in_leaf(it.p, it.n, u0, u1, v0, v1, depth, xi)
+            p = src.point(u, v)
+            d = mi.Vector3f(p - it.p)
+            dist = dr.norm(d)
+            w = d / dist
+            cos_s = -dr.dot(w, src.jit.n)
+            area_pdf = prob * leaf_prob * density
+            ok = mi.Bool(active) & (cos_s > 0) & (dist > 0) & (area_pdf > 0)
+            ds = dr.zeros(mi.DirectionSample3f)
+            ds.p = p
+            ds.n = mi.Normal3f(src.jit.n)
+            ds.uv = mi.Point2f(2.0 * mi.Float(index) + u, v)
+            ds.time = it.time
+            ds.pdf = dr.select(ok, area_pdf * dist * dist / cos_s, 0.0)
+            ds.delta = mi.Bool(False)
+            ds.emitter = mi.EmitterPtr(self)
+            ds.d = w
+            ds.dist = dist
+            si = self._si(it.wavelengths, p, ds.uv)
+            weight = self._radiance_cos(si, src, rows, index, -w, cos_s, ok) / (area_pdf * dist * dist)
+            return ds, dr.select(ok, weight, 0.0)
+
+        def pdf_direction(self, it, ds, active=True):
+            self._prepare()
+            index = self.index_of_uv(ds.uv, self.count)
+            src, _ = self._panel(index, active)
+            u, v = src.uv(ds.p)
+            u0, u1, v0, v1, prob, depth, _ = src.descend(it.p, it.n, target_uv=(u, v), active=active)
+            d = mi.Vector3f(ds.p - it.p)
+            dist2 = dr.squared_norm(d)
+            cos_s = -dr.dot(d, src.jit.n) * dr.rsqrt(dist2)
+            pdf = self.selection_pdf(it, index, active) * prob * \
+                src.leaf_density(it.p, it.n, u0, u1, v0, v1, depth, u, v) * dist2 / cos_s
+            ok = mi.Bool(active) & (cos_s > 0) & (src.height(it.p) > 0)
+            return dr.select(ok, pdf, 0.0)
+
+        def eval_direction(self, it, ds, active=True):
+            """Radiance of the sample's panel toward ``it``. Differentiated (prb recomputes a
+            detached light sample's contribution through this), the sample point keeps its place
+            (u, v) on the moving panel: the radiance × its geometric term over the term's detached
+            value, so the panel's corners get the gradient of the light they give (1 in value)."""
+            self._prepare()
+            index = self.index_of_uv(ds.uv, self.count)
+            src, rows = self._panel(index, active)
+            si = self._si(it.wavelengths, ds.p, ds.uv)
+            if not dr.grad_enabled(src.jit.o, src.jit.U, src.jit.V):
+                cos_s = -dr.dot(ds.d, src.jit.n)
+                return dr.select(active, self._radiance(si, src, rows, index, -ds.d, cos_s, active), 0.0)
+            u, v = src.uv(dr.detach(ds.p))
+            moving = src.point(dr.detach(u), dr.detach(v))
+            p = mi.Point3f(dr.detach(ds.p) + (moving - dr.detach(moving)))
+            d = mi.Vector3f(p - it.p)
+            dist2 = dr.squared_norm(d)
+            w = d * dr.rsqrt(dist2)
+            cos_s = -dr.dot(w, src.jit.n)
+            n = mi.Vector3f(it.n)
+            cos_r = dr.select(dr.squared_norm(n) > 0, dr.abs(dr.dot(n, w)), 1.0)
+            geometric = cos_s * cos_r * src.jit.N / dist2
+            ratio = dr.select(dr.detach(geometric) > 0, geometric / dr.detach(geometric), 0.0)
+            return dr.select(active, self._radiance(si, src, rows, index, -w, cos_s, active) * ratio, 0.0)
+
+        def eval(self, si, active=True):
+            self._prepare()
+            index = mi.UInt32(si.prim_index) // 2
+            src, rows = self._panel(index, active)
+            w = si.to_world(si.wi)
+            cos_s = dr.dot(w, src.jit.n)
+            return dr.select(active, self._radiance(si, src, rows, index, w, cos_s, active), 0.0)
+
+        # -- emission sampling (light tracing) ---------------------------------------------
+        def _pick(self, sample, active):
+            """A panel ∝ its flux, its probability, and a point on it (uniform by area)."""
+            self._prepare()
+            index, x, pmf = self.flux_distribution.sample_reuse_pmf(sample.x, active)
+            src, rows = self._panel(index, active)
+            u, v = dr.clip(x, 0.0, 1.0), sample.y
+            return index, pmf, src, rows, u, v
+
+        def sample_position(self, time, sample, active=True):
+            index, pmf, src, _, u, v = self._pick(sample, active)
+            ps = dr.zeros(mi.PositionSample3f)
+            ps.p = src.point(u, v)
+            ps.n = mi.Normal3f(src.jit.n)
+            ps.uv = mi.Point2f(2.0 * mi.Float(index) + u, v)
+            ps.time = time
+            ps.pdf = pmf * src.jit.inv_area
+            ps.delta = mi.Bool(False)
+            return ps, dr.select(active & (pmf > 0), dr.rcp(ps.pdf), 0.0)
+
+        def pdf_position(self, ps, active=True):
+            self._prepare()
+            index = self.index_of_uv(ps.uv, self.count)
+            src, _ = self._panel(index, active)
+            return dr.select(active, self.flux_distribution.eval_pmf_normalized(index, active) * src.jit.inv_area, 0.0)
+
+        def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
+            index, pmf, src, rows, u, v = self._pick(spatial_sample, active)
+            p = src.point(u, v)
+            si = self._si(dr.zeros(mi.SurfaceInteraction3f).wavelengths, p, mi.Point2f(2.0 * mi.Float(index) + u, v))
+            texture = self.radiance if self.luminaire is None else self.intensity
+            wavelengths, weight = texture.sample_spectrum(si, shifted(wavelength_sample), active)
+            factor = self._factor(index, active) / dr.maximum(pmf, 1e-38)
+            if self.luminaire is None:
+                local = mi.warp.square_to_cosine_hemisphere(direction_sample)
+                weight = weight * (factor * np.pi * src.jit.area)
+            else:
+                local, pdf = self.sampler.sample(direction_sample)
+                cap = dr.minimum(1.0, local.z / self.grazing_cos)
+                value = self.solid.evaluate(local) * cap * dr.select((pdf > 0) & (local.z > 0), dr.rcp(pdf), 0.0)
+                weight = weight * (factor * value)
+            d = dr.normalize(from_frame(mi, dr, rows, local))
+            ray = mi.Ray3f(offset_origin(mi, dr, p, src.jit.n, d), d, time, wavelengths)
+            return ray, dr.select(active & (pmf > 0), weight, 0.0)
+
+        def sample_wavelengths(self, si, sample, active=True):
+            """Wavelengths and the radiance toward world-space ``si.wi`` of the panel named by
+            ``si.uv`` (ptracer's connection from a sampled position to the sensor)."""
+            self._prepare()
+            index = self.index_of_uv(si.uv, self.count)
+            src, rows = self._panel(index, active)
+            texture = self.radiance if self.luminaire is None else self.intensity
+            wavelengths, weight = texture.sample_spectrum(si, shifted(sample), active)
+            norm2 = dr.squared_norm(si.wi)
+            w = si.wi * dr.rsqrt(dr.maximum(norm2, 1e-30))
+            cos_s = dr.dot(w, src.jit.n)
+            if self.luminaire is None:
+                return wavelengths, weight * dr.select(cos_s > 0, self._factor(index, active), 0.0)
+            candela = self.solid.evaluate(to_frame(mi, dr, rows, w))
+            radiance = candela * dr.minimum(1.0, cos_s / self.grazing_cos) * src.jit.inv_area / (
+                dr.maximum(cos_s, self.grazing_cos))
+            value = self._factor(index, active) * dr.select((norm2 > 0) & (cos_s > 0), radiance, 0.0)
+            return wavelengths, weight * value
+
+        def bbox(self):
+            return self._mesh().bbox()
+
+        # -- parameters --------------------------------------------------------------------
+        def traverse(self, callback):
+            super().traverse(callback)
+            put_emission(self, callback)
+            if self.get_shape() is not None:           # (not yet while the emitter loads alone)
+                self._prepare()
+                callback.put("dimming", self.dimming, mi.ParamFlags.Differentiable)
+
+        def parameters_changed(self, keys):
+            reload_file(self, PLUGIN, keys)
+            self.color_norm = color_norm(mi, dr, self)
+            dr.make_opaque(self.scale)
+            if self.dimming is not None:
+                dr.make_opaque(self.dimming)
+            # the tree and the flux distribution follow the panels' corners, dimming and scale
+            self._brightness()
+            super().parameters_changed(keys)
+
+        def to_string(self):
+            source = self.filename or "Lambertian"
+            count = self.count if self.prepared else "?"
+            return f"PhotometricPanels[filename=\"{source}\", panels={count}, selection={self.selection}]"
+
+    return PhotometricPanels
