@@ -54,7 +54,7 @@ PLUGIN = "photometric_area"
 
 
 def define(mi, dr):
-    from .common import (color_norm, from_frame, load_emission, luminaire_frame, opaque_rows, offset_origin,
+    from .common import (checked_at_first_use, color_norm, from_frame, load_emission, luminaire_frame, opaque_rows, offset_origin,
                          plugin_error, put_emission, reload_file, shares_luminaire, spectral_tools,
                          subdivision_settings, to_frame)
     from .subdivision import PlanarSource
@@ -83,25 +83,33 @@ def define(mi, dr):
         # -- geometry, read from the shape on first use ------------------------------
         def _geo(self):
             if self.source is None:
-                shape = self.get_shape()
-                kind = shape.class_name()
-                if kind not in ("Rectangle", "Disk"):
-                    raise plugin_error(PLUGIN, "shape", f"must be a rectangle or disk (the shape it is nested in), "
-                                                        f"not a {kind.lower()}")
-                # Entry by entry: converting the whole matrix scatters, which symbolic
-                # regions (where this first runs) forbid.
-                mat = mi.traverse(shape)["to_world"].matrix
-                m = np.array([[float(mat[i][j][0]) for j in range(4)] for i in range(4)])
-                lin = m[:3, :3]
-                o = lin @ np.array([-1.0, -1.0, 0.0]) + m[:3, 3]
-                U, V = lin @ np.array([2.0, 0.0, 0.0]), lin @ np.array([0.0, 2.0, 0.0])
-                if not abs(np.linalg.det(lin)) > 0:
-                    raise photometry.PhotometryError(
-                        f"photometric area source has zero or invalid area (|U×V| = {np.linalg.norm(np.cross(U, V)):g})")
-                normal = np.linalg.inv(lin).T @ np.array([0.0, 0.0, 1.0])
-                self.source = PlanarSource(o, U, V, normal, disk=(kind == "Disk"), **self.settings)
-                self.frame_rows = opaque_rows(luminaire_frame(lin))       # world → luminaire
+                checked_at_first_use(self, self._read_shape, self._stand_in)
             return self.source
+
+        def _read_shape(self):
+            shape = self.get_shape()
+            kind = shape.class_name()
+            if kind not in ("Rectangle", "Disk"):
+                raise plugin_error(PLUGIN, "shape", f"must be a rectangle or disk (the shape it is nested in), "
+                                                    f"not a {kind.lower()}")
+            # Entry by entry: converting the whole matrix scatters, which symbolic
+            # regions (where this first runs) forbid.
+            mat = mi.traverse(shape)["to_world"].matrix
+            m = np.array([[float(mat[i][j][0]) for j in range(4)] for i in range(4)])
+            lin = m[:3, :3]
+            o = lin @ np.array([-1.0, -1.0, 0.0]) + m[:3, 3]
+            U, V = lin @ np.array([2.0, 0.0, 0.0]), lin @ np.array([0.0, 2.0, 0.0])
+            if not abs(np.linalg.det(lin)) > 0:
+                raise photometry.PhotometryError(
+                    f"photometric area source has zero or invalid area (|U×V| = {np.linalg.norm(np.cross(U, V)):g})")
+            normal = np.linalg.inv(lin).T @ np.array([0.0, 0.0, 1.0])
+            self.source = PlanarSource(o, U, V, normal, disk=(kind == "Disk"), **self.settings)
+            self.frame_rows = opaque_rows(luminaire_frame(lin))       # world → luminaire
+
+        def _stand_in(self):
+            self.source = PlanarSource(np.zeros(3), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0]),
+                                       **self.settings)
+            self.frame_rows = opaque_rows(np.eye(3))
 
         # -- what photometric_direct walks (its public interface) ------------------------
         walk_kind = "planar"

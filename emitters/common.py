@@ -285,6 +285,26 @@ def from_frame(mi, dr, rows, v):
     return mi.Vector3f(rows[0] * v.x + rows[1] * v.y + rows[2] * v.z)
 
 
+def checked_at_first_use(emitter, read, dark):
+    """``read()`` (what a surface luminaire learns from its shape at first use), and when its check
+    fails, ``dark()`` first: the emitter then holds stand-in geometry and scale 0. Dr.Jit traces
+    every live emitter of a variant into every render, so one that raised at each use would break
+    the renders of every other scene while it lives; it raises once (in the render that used it
+    first) and from then on emits nothing, with a warning."""
+    if getattr(emitter, "broken", None):
+        warnings.warn(f"{emitter.broken} (this luminaire emits nothing)", photometry.PhotometryWarning)
+        dark()
+        return
+    try:
+        read()
+    except photometry.PhotometryError as error:
+        import mitsuba as mi
+        emitter.broken = str(error)
+        dark()
+        emitter.scale = mi.Float(0.0)
+        raise
+
+
 def opaque(x):
     """A numpy 3-vector or scalar as an opaque Dr.Jit ``Vector3f`` / ``Float``: kernels read it
     as data, so a new value (a moved or rotated luminaire) compiles nothing."""

@@ -47,7 +47,7 @@ PLUGIN = "photometric_cylinder"
 
 
 def define(mi, dr):
-    from .common import (choice, color_norm, from_frame, load_emission, reload_file, offset_origin, opaque_rows,
+    from .common import (checked_at_first_use, choice, color_norm, from_frame, load_emission, reload_file, offset_origin, opaque_rows,
                          plugin_error, put_emission, reconstruction_settings, renamed, shares_luminaire,
                          spectral_tools, subdivision_settings, to_frame)
     from .subdivision import PlanarSource, descend_bintree, normalised_fit, opaque_geometry
@@ -253,29 +253,38 @@ def define(mi, dr):
         # -- geometry, read from the shape on first use ------------------------------
         def _geo(self):
             if self.tube is None:
-                shape = self.get_shape()
-                if shape.class_name() != "Cylinder":
-                    raise plugin_error(PLUGIN, "shape", f"must be a cylinder (the shape it is nested in), "
-                                                        f"not a {shape.class_name().lower()}")
-                mat = mi.traverse(shape)["to_world"].matrix
-                m = np.array([[float(mat[i][j][0]) for j in range(4)] for i in range(4)])
-                lin = m[:3, :3]
-                e1, e2, A = lin[:, 0], lin[:, 1], lin[:, 2]
-                r1, r2 = np.linalg.norm(e1), np.linalg.norm(e2)
-                if not (r1 > 0 and abs(r1 - r2) <= 1e-5 * r1 and abs(np.dot(e1, e2)) <= 1e-5 * r1 * r2
-                        and abs(np.dot(e1, A)) <= 1e-5 * r1 * np.linalg.norm(A) and np.linalg.norm(A) > 0):
-                    raise plugin_error(PLUGIN, "shape", "must be a circular, unsheared cylinder (equal x/y scale, "
-                                                        "no shear)")
-                self.tube = Tube(m[:3, 3], A, e1, e2, self.settings, self.mode == "planar")
-                t = self.tube
-                self.frame_rows = opaque_rows(np.stack([t.a, np.cross(t.e1, t.a), t.e1]))     # world → luminaire
-                self.cap_sources = []
-                if self.caps:
-                    for center, normal in ((t.c0, -t.a), (t.c0 + t.A, t.a)):
-                        o = center - t.R * (t.e1 + t.e2)
-                        self.cap_sources.append(PlanarSource(o, 2 * t.R * t.e1, 2 * t.R * t.e2, normal, disk=True,
-                                                             **self.settings))
+                checked_at_first_use(self, self._read_shape, self._stand_in)
             return self.tube
+
+        def _read_shape(self):
+            shape = self.get_shape()
+            if shape.class_name() != "Cylinder":
+                raise plugin_error(PLUGIN, "shape", f"must be a cylinder (the shape it is nested in), "
+                                                    f"not a {shape.class_name().lower()}")
+            mat = mi.traverse(shape)["to_world"].matrix
+            m = np.array([[float(mat[i][j][0]) for j in range(4)] for i in range(4)])
+            lin = m[:3, :3]
+            e1, e2, A = lin[:, 0], lin[:, 1], lin[:, 2]
+            r1, r2 = np.linalg.norm(e1), np.linalg.norm(e2)
+            if not (r1 > 0 and abs(r1 - r2) <= 1e-5 * r1 and abs(np.dot(e1, e2)) <= 1e-5 * r1 * r2
+                    and abs(np.dot(e1, A)) <= 1e-5 * r1 * np.linalg.norm(A) and np.linalg.norm(A) > 0):
+                raise plugin_error(PLUGIN, "shape", "must be a circular, unsheared cylinder (equal x/y scale, "
+                                                    "no shear)")
+            self._set_tube(m[:3, 3], A, e1, e2)
+
+        def _set_tube(self, c0, A, e1, e2):
+            self.tube = Tube(c0, A, e1, e2, self.settings, self.mode == "planar")
+            t = self.tube
+            self.frame_rows = opaque_rows(np.stack([t.a, np.cross(t.e1, t.a), t.e1]))     # world → luminaire
+            self.cap_sources = []
+            if self.caps:
+                for center, normal in ((t.c0, -t.a), (t.c0 + t.A, t.a)):
+                    o = center - t.R * (t.e1 + t.e2)
+                    self.cap_sources.append(PlanarSource(o, 2 * t.R * t.e1, 2 * t.R * t.e2, normal, disk=True,
+                                                         **self.settings))
+
+        def _stand_in(self):
+            self._set_tube(np.zeros(3), np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), np.array([0, 1.0, 0]))
 
         # -- what photometric_direct walks (its public interface) ------------------------
         walk_kind = "tube"

@@ -122,7 +122,7 @@ def check_layout(vertices, faces, uv, where):
 def define(mi, dr):
     import types
 
-    from .common import (choice, color_norm, load_emission, offset_origin, plugin_error, put_emission, reload_file,
+    from .common import (checked_at_first_use, choice, color_norm, load_emission, offset_origin, plugin_error, put_emission, reload_file,
                          shares_luminaire, spectral_tools, subdivision_settings, texture_luminance, to_frame,
                          from_frame)
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
@@ -130,6 +130,24 @@ def define(mi, dr):
 
     LightTree = define_tree(mi, dr)
     shifted = spectral_tools(mi, dr)
+
+    class MeshBuffers(mi.TraversalCallback):
+        """The arrays a mesh's ``traverse`` hands out, without visiting its BSDF and emitter."""
+
+        def __init__(self, shape):
+            super().__init__()
+            self.shape, self.values = shape, {}
+
+        def put_value(self, name, value, flags, cpptype=None):
+            # (C++ hands a pointer and its type, which mi.get_property reads, as mi.traverse does)
+            self.values[name] = value if cpptype is None else mi.get_property(value, cpptype, self.shape)
+
+        def put_object(self, name, value, flags):
+            pass
+
+        def put(self, name, value, flags, cpptype=None):
+            if not isinstance(value, mi.Object):
+                self.put_value(name, value, flags, cpptype)
 
     class Lanes(PlanarSource):
         """One panel per lane: ``PlanarSource``'s bintree over geometry gathered per lane."""
@@ -157,6 +175,7 @@ def define(mi, dr):
             self.dimming_text = props.get("dimming", "")
             load_emission(self, props, PLUGIN)
             self.dimming = None
+            self.broken = None
             self._brightness()
 
         def _brightness(self):
@@ -168,21 +187,24 @@ def define(mi, dr):
             self.prepared = False
 
         # -- the mesh ------------------------------------------------------------------------
-        def _mesh(self):
+        def _buffers(self):
+            """The mesh's vertex positions, faces and texture coordinates (the arrays it holds,
+            so differentiable in its ``vertex_positions``)."""
             shape = self.get_shape()
-            if shape is None or not isinstance(shape, mi.Mesh):
+            if shape is None or not shape.is_mesh():
                 kind = "nothing" if shape is None else f"a {shape.class_name().lower()}"
                 raise plugin_error(PLUGIN, "shape", f"must be a mesh of panels (the shape it is nested in), not {kind}")
-            return shape
+            found = MeshBuffers(shape)
+            shape.traverse(found)            # (the emitter's get_shape is a Shape: no Mesh methods)
+            return shape, found.values
 
         def _read_mesh(self):
             """The mesh's layout checked, the panel count, and the host copy of its corners."""
-            shape = self._mesh()
-            vertices = np.array(shape.vertex_positions_buffer(), dtype=np.float64).reshape(-1, 3)
-            faces = np.array(shape.faces_buffer(), dtype=np.int64).reshape(-1, 3)
-            uv = np.array(shape.vertex_texcoords_buffer(), dtype=np.float64).reshape(-1, 2) \
-                if shape.has_vertex_texcoords() else None
-            self.count = check_layout(vertices, faces, uv, f"'{shape.id()}'")
+            shape, buffers = self._buffers()
+            vertices = np.array(buffers["vertex_positions"], dtype=np.float64).reshape(-1, 3)
+            faces = np.array(buffers["faces"], dtype=np.int64).reshape(-1, 3)
+            uv = np.array(buffers["vertex_texcoords"], dtype=np.float64).reshape(-1, 2)
+            self.count = check_layout(vertices, faces, uv if len(uv) else None, f"'{shape.id()}'")
             return vertices.reshape(-1, 4, 3)
 
         def _dimming(self, count):
@@ -203,8 +225,18 @@ def define(mi, dr):
         def _prepare(self):
             """What depends on the mesh as a whole, at first use (host data only: this may run
             while Mitsuba records its symbolic calls): layout check, dimming, light tree, flux."""
-            if self.prepared:
-                return
+            if not self.prepared:
+                checked_at_first_use(self, self._read, self._stand_in)
+                self.prepared = True
+
+        def _stand_in(self):
+            """One dark panel, when the mesh is not one of panels (see ``checked_at_first_use``)."""
+            self.stand_in = {"vertex_positions": mi.Float(CORNERS.astype(np.float32).ravel())}
+            self.count, self.selection, self.tree = 1, "uniform", None
+            self.dimming, self.luma = mi.Float(0.0), mi.Float(0.0)
+            self.flux_distribution = mi.DiscreteDistribution(mi.Float(1.0))
+
+        def _read(self):
             quads = self._read_mesh()
             self._dimming(self.count)
             dim = np.array(dr.detach(self.dimming), dtype=np.float64)
@@ -232,16 +264,19 @@ def define(mi, dr):
                     node = path[-1]
                     leaf[arrays["order"][arrays["first"][node]:arrays["first"][node] + arrays["count"][node]]] = node
                 self.rank, self.leaf = mi.UInt32(rank), mi.UInt32(leaf)
-            self.prepared = True
+
+        def _corners(self, index, active):
+            """``corner(k)``: corner k (0 … 3) of each lane's panel."""
+            positions = (self.stand_in if self.broken else self._buffers()[1])["vertex_positions"]
+            return lambda k: dr.gather(mi.Point3f, positions, 4 * index + k, active)
 
         def _panel(self, index, active, settings=None):
             """Panel ``index`` of each lane as a bintree source (this emitter's settings, or the
             ones given) and its luminaire frame (rows), from the mesh's corners (differentiable
             in them)."""
-            shape = self._mesh()
-            p0 = shape.vertex_position(4 * index, active)
-            U = mi.Vector3f(shape.vertex_position(4 * index + 1, active) - p0)
-            V = mi.Vector3f(shape.vertex_position(4 * index + 3, active) - p0)
+            corner = self._corners(index, active)
+            p0 = corner(0)
+            U, V = mi.Vector3f(corner(1) - p0), mi.Vector3f(corner(3) - p0)
             c = dr.cross(U, V)
             N = dr.norm(c)
             inv_N = dr.rcp(N)
@@ -262,9 +297,8 @@ def define(mi, dr):
         def _weight(self, it, index, active):
             """A panel's share in its leaf: Y·I/d² toward the receiver × (receiver cosine + ε),
             d from the panel's centre, at least its half diagonal."""
-            shape = self._mesh()
-            p0 = dr.detach(shape.vertex_position(4 * index, active))
-            p2 = dr.detach(shape.vertex_position(4 * index + 2, active))
+            corner = self._corners(index, active)
+            p0, p2 = dr.detach(corner(0)), dr.detach(corner(2))
             d = mi.Vector3f(0.5 * (p0 + p2) - it.p)
             dist2 = dr.maximum(dr.squared_norm(d), 0.25 * dr.squared_norm(mi.Vector3f(p2 - p0)))
             w = d * dr.rsqrt(dr.maximum(dr.squared_norm(d), 1e-30))
@@ -489,13 +523,13 @@ def define(mi, dr):
             return wavelengths, weight * value
 
         def bbox(self):
-            return self._mesh().bbox()
+            return self.get_shape().bbox()
 
         # -- parameters --------------------------------------------------------------------
         def traverse(self, callback):
             super().traverse(callback)
             put_emission(self, callback)
-            if self.get_shape() is not None:           # (not yet while the emitter loads alone)
+            if self.get_shape() is not None:           # (none yet while the emitter loads alone)
                 self._prepare()
                 callback.put("dimming", self.dimming, mi.ParamFlags.Differentiable)
 

@@ -313,3 +313,22 @@ def test_spectral_variant_gives_the_light_of_separate_rectangles_and_of_rgb():
         emitters.register()
     np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * b.max())
     assert abs((a[..., :3] @ LUMA).mean() / (rgb[..., :3] @ LUMA).mean() - 1) < 0.02
+
+
+@pytest.mark.parametrize("bad", ["panels", "area"])
+def test_a_broken_luminaire_raises_once_then_leaves_other_scenes_alone(bad):
+    """Dr.Jit traces every live emitter into every render: a luminaire whose first-use check failed
+    raises in the render that used it first, then emits nothing (a warning says so), so that while
+    it lives other scenes still render."""
+    if bad == "panels":
+        broken = scene({"panels": mesh({"type": "photometric_panels", "filename": WALL, "dimming": "1 2"})}, res=8)
+    else:
+        broken = mi.load_dict({"type": "scene", "s": {"type": "sphere", "emitter": {"type": "photometric_area",
+                                                                                    "radiance": 1.0}}})
+    good = scene(panels(), res=16)
+    with pytest.raises(Exception) as info:
+        render(good, {"type": "direct"}, 4)
+    assert "must be" in str(info.value.__cause__ or info.value)
+    expected = render(scene(panels(), res=16), {"type": "direct"}, 4, seed=3)
+    assert render(good, {"type": "direct"}, 4, seed=3) == pytest.approx(expected, rel=1e-5)
+    assert broken.emitters()[0] is not None
