@@ -232,7 +232,7 @@ def define(mi, dr):
         def _stand_in(self):
             """One dark panel, when the mesh is not one of panels (see ``checked_at_first_use``)."""
             self.stand_in = {"vertex_positions": mi.Float(CORNERS.astype(np.float32).ravel())}
-            self.count, self.selection, self.tree = 1, "uniform", None
+            self.count, self.tree = 1, None
             self.dimming, self.luma = mi.Float(0.0), mi.Float(0.0)
             self.flux_distribution = mi.DiscreteDistribution(mi.Float(1.0))
 
@@ -250,7 +250,7 @@ def define(mi, dr):
             flux = luminance if luminance.sum() > 0 else np.ones(self.count)
             self.flux_distribution = mi.DiscreteDistribution(mi.Float(flux.astype(np.float32)))
             self.tree = None
-            if self.selection == "tree":
+            if self.selection == "tree" and self.count > 1:
                 centers = quads.mean(axis=1)
                 axes = cross / area[:, None]
                 shape = profile(self.solid) if self.luminaire is not None else np.maximum(
@@ -270,24 +270,37 @@ def define(mi, dr):
             positions = (self.stand_in if self.broken else self._buffers()[1])["vertex_positions"]
             return lambda k: dr.gather(mi.Point3f, positions, 4 * index + k, active)
 
+        def _edges(self, index, active, detached=False):
+            """Corner 0 of each lane's panel and its edges U (to corner 1) and V (to corner 3)."""
+            corner = self._corners(index, active)
+            p0, p1, p3 = corner(0), corner(1), corner(3)
+            if detached:
+                p0, p1, p3 = dr.detach(p0), dr.detach(p1), dr.detach(p3)
+            return p0, mi.Vector3f(p1 - p0), mi.Vector3f(p3 - p0)
+
+        @staticmethod
+        def _frame(U, V):
+            """|U × V|, and the luminaire frame's rows: X along U, Z the normal U × V."""
+            c = dr.cross(U, V)
+            N = dr.norm(c)
+            n = c * dr.rcp(N)
+            x = dr.normalize(U - dr.dot(U, n) * n)
+            return N, (x, dr.cross(n, x), n)
+
         def _panel(self, index, active, settings=None):
             """Panel ``index`` of each lane as a bintree source (this emitter's settings, or the
             ones given) and its luminaire frame (rows), from the mesh's corners (differentiable
             in them)."""
-            corner = self._corners(index, active)
-            p0 = corner(0)
-            U, V = mi.Vector3f(corner(1) - p0), mi.Vector3f(corner(3) - p0)
-            c = dr.cross(U, V)
-            N = dr.norm(c)
+            p0, U, V = self._edges(index, active)
+            N, rows = self._frame(U, V)
             inv_N = dr.rcp(N)
-            n = c * inv_N
+            n = rows[2]
             jit = types.SimpleNamespace(o=mi.Vector3f(p0), U=U, V=V, n=n, U_dual=dr.cross(V, n) * inv_N,
                                         V_dual=dr.cross(n, U) * inv_N, N=N, area=N, inv_area=inv_N,
                                         lenU=dr.norm(U), lenV=dr.norm(V))
-            x = dr.normalize(U - dr.dot(U, n) * n)
             settings = settings or self.settings
             return Lanes(jit, settings["threshold_sr"], settings["max_depth"], settings["point_ratio"],
-                         settings.get("split", "midpoint")), (x, dr.cross(n, x), n)
+                         settings.get("split", "midpoint")), rows
 
         @staticmethod
         def index_of_uv(uv, count):
@@ -297,25 +310,26 @@ def define(mi, dr):
         def _weight(self, it, index, active):
             """A panel's share in its leaf: Y·I/d² toward the receiver × (receiver cosine + ε),
             d from the panel's centre, at least its half diagonal."""
-            corner = self._corners(index, active)
-            p0, p2 = dr.detach(corner(0)), dr.detach(corner(2))
-            d = mi.Vector3f(0.5 * (p0 + p2) - it.p)
-            dist2 = dr.maximum(dr.squared_norm(d), 0.25 * dr.squared_norm(mi.Vector3f(p2 - p0)))
-            w = d * dr.rsqrt(dr.maximum(dr.squared_norm(d), 1e-30))
+            p0, U, V = self._edges(index, active, detached=True)
+            diagonal = U + V
+            d = mi.Vector3f(p0 + 0.5 * diagonal - it.p)
+            d2 = dr.squared_norm(d)
+            w = d * dr.rsqrt(dr.maximum(d2, 1e-30))
             n = mi.Vector3f(it.n)
             cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + EPSILON_COS, 1.0)
-            _, rows = self._panel(index, active)
+            _, rows = self._frame(U, V)
             if self.luminaire is None:
-                candela = dr.maximum(-dr.dot(w, dr.detach(rows[2])), 0.0) + EPSILON_COS
+                candela = dr.maximum(-dr.dot(w, rows[2]), 0.0) + EPSILON_COS
             else:
-                candela = self.solid.evaluate(to_frame(mi, dr, [dr.detach(r) for r in rows], -w))
-            value = dr.gather(mi.Float, self.luma, index, active) * candela * cos / dist2
+                candela = self.solid.evaluate(to_frame(mi, dr, rows, -w))
+            value = dr.gather(mi.Float, self.luma, index, active) * candela * cos / \
+                dr.maximum(d2, 0.25 * dr.squared_norm(diagonal))
             return dr.select(active, value, 0.0)
 
         def _choose(self, it, sample, active):
             """A panel per lane, its probability, and two fresh uniforms for its bintree."""
             self._prepare()
-            if self.selection == "uniform":
+            if self.tree is None:                    # uniform (or a single panel)
                 x = sample.x * self.count
                 index = mi.UInt32(dr.minimum(x, self.count - 1))
                 return index, mi.Float(1.0 / self.count), mi.Point2f(dr.clip(x - mi.Float(index), 0.0, 0.99999994),
@@ -331,7 +345,7 @@ def define(mi, dr):
         def selection_pdf(self, it, index, active=True):
             """Probability that a light sample at ``it`` picks panel ``index``."""
             self._prepare()
-            if self.selection == "uniform":
+            if self.tree is None:
                 return mi.Float(1.0 / self.count)
             rank = dr.gather(mi.UInt32, self.rank, index, active)
             _, prob = self.tree.pdf(it.p, it.n, rank, active)

@@ -5,9 +5,10 @@ one emitter uniformly per light sample) against the same rectangles as ``photome
     python scripts/bench_panels.py [--res 96] [--spp 16] [--seeds 4] [--scenes office street hall]
                                    [--out docs/bench_panels.json]
 
-The office, the street and the 256-luminaire ``hall`` of ``bench_selection.py``, every point
-luminaire replaced by a rectangle of its file's size (troffer 0.6 × 0.6 m, wall-washer and
-downlight 0.2 × 0.2 m, road lantern 0.6 × 0.3 m) in its pose, with its scale. Mitsuba's ``direct``
+The office, the street and the 256-luminaire ``hall`` of ``bench_selection.py``, and the
+Lambertian office and street, every point luminaire replaced by a rectangle of its file's size (troffer 0.6 × 0.6 m, wall-washer and
+downlight 0.2 × 0.2 m, road lantern 0.6 × 0.3 m) in its pose, with its scale (the Lambertian
+ones: radiance I/A, and also as Mitsuba's own ``area`` lights of that radiance). Mitsuba's ``direct``
 integrator (one emitter and one BSDF sample, MIS) renders every version at the same spp and
 seeds; the error is measured against the tree's image at ``--ref`` times the spp (its own
 unbiasedness is tested in tests/test_panels.py). Equal-time MSE: MSE × render time, the gain
@@ -31,30 +32,38 @@ SCENES = os.path.join(HERE, "..", "scenes")
 sys.path.insert(0, HERE)
 SIZES = {"troffer": (0.3, 0.3), "wallwasher": (0.1, 0.1), "spot": (0.1, 0.1), "road": (0.3, 0.15),
          "batwing": (0.3, 0.3)}          # half sizes (m) by file name
+KINDS = {"troffer": "troffer", "washer": "wallwasher", "downlight": "spot", "pole": "road", "bay": "troffer"}
 
 
-def _file_of(emitter, defaults):
-    name = next(c.get("value") for c in emitter if c.get("name") == "filename")
-    name = defaults.get(name[1:], name) if name.startswith("$") else name
-    return name, os.path.splitext(os.path.basename(name))[0]
+def _size(emitter, defaults):
+    """Half sizes of a luminaire's rectangle: by its file, or for an isotropic one by its id."""
+    names = [c.get("value") for c in emitter if c.get("name") == "filename"]
+    if not names:
+        return SIZES[KINDS[emitter.get("id").split("_")[0]]]
+    name = defaults.get(names[0][1:], names[0]) if names[0].startswith("$") else names[0]
+    return SIZES[os.path.splitext(os.path.basename(name))[0]]
 
 
-def separate_xml(path, out):
-    """The scene with every top-level photometric_point replaced by a photometric_area rectangle."""
+def separate_xml(path, out, builtin=False):
+    """The scene with every top-level photometric_point replaced by a photometric_area rectangle
+    (isotropic points: Lambertian rectangles of the same nadir intensity, radiance I/A; with
+    ``builtin``, Mitsuba's ``area`` lights of that radiance)."""
     with open(path, encoding="utf-8") as f:
         root = ET.fromstring(re.sub(r"<!--(.*?)-->", "", f.read(), flags=re.S))
     defaults = {d.get("name"): d.get("value") for d in root if d.tag == "default"}
     for e in [e for e in root if e.tag == "emitter" and e.get("type") == "photometric_point"]:
-        _, stem = _file_of(e, defaults)
-        sx, sy = SIZES[stem]
+        sx, sy = _size(e, defaults)
         shape = ET.Element("shape", type="rectangle", id=e.get("id"))
         transform = ET.SubElement(shape, "transform", name="to_world")
         ET.SubElement(transform, "scale", x=str(sx), y=str(sy), z="1")
-        emitter = ET.SubElement(shape, "emitter", type="photometric_area")
+        lambertian = not any(c.get("name") == "filename" for c in e)
+        emitter = ET.SubElement(shape, "emitter", type="area" if builtin else "photometric_area")
         for child in e:
             if child.tag == "transform":
                 transform.extend(list(child))
-            else:
+            elif lambertian and child.get("name") == "intensity":
+                ET.SubElement(emitter, "float", name="radiance", value=f"{float(child.get('value')) / (4 * sx * sy):g}")
+            elif not builtin:
                 emitter.append(child)
         root.remove(e)
         root.append(shape)
@@ -73,7 +82,7 @@ def panels_xml(mi, separate, out, selection, cluster):
     for shape in [s for s in root if s.tag == "shape" and s.find("emitter") is not None
                   and s.find("emitter").get("type") == "photometric_area"]:
         emitter = shape.find("emitter")
-        values = {c.get("name"): c.get("value") for c in emitter}
+        values = {c.get("name"): c.get("value") for c in emitter if c.tag != "rgb"}
         scale = float(values.pop("scale", 1.0))
         key = tuple(sorted((k, v) for k, v in values.items() if k != "intensity")) + \
             (ET.tostring(emitter.find("*[@name='intensity']")) if emitter.find("*[@name='intensity']") is not None else b"",)
@@ -110,7 +119,7 @@ def main():
     ap.add_argument("--spp", type=int, default=16)
     ap.add_argument("--ref", type=int, default=64, help="the reference's spp, in multiples of --spp")
     ap.add_argument("--seeds", type=int, default=4)
-    ap.add_argument("--scenes", nargs="+", default=["office", "street", "hall"])
+    ap.add_argument("--scenes", nargs="+", default=["office", "street", "hall", "office_lambert", "street_lambert"])
     ap.add_argument("--cluster", type=int, default=8, help="the tree's leaf size")
     ap.add_argument("--out", default="docs/bench_panels.json")
     args = ap.parse_args()
@@ -125,9 +134,12 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.scenes:
             source = hall(os.path.join(tmp, "hall.xml")) if name == "hall" else \
-                os.path.join(SCENES, f"{name}_photometric.xml")
+                os.path.join(SCENES, f"{name}.xml" if name.endswith("_lambert") else f"{name}_photometric.xml")
             separate = separate_xml(source, os.path.join(tmp, f"separate_{name}.xml"))
             scenes = {"separate": mi.load_file(separate, res=args.res)}
+            if name.endswith("_lambert"):
+                scenes["builtin"] = mi.load_file(separate_xml(source, os.path.join(tmp, f"builtin_{name}.xml"), True),
+                                                 res=args.res)
             for selection in ("tree", "uniform"):
                 scenes[selection] = mi.load_file(panels_xml(mi, separate, os.path.join(tmp, f"{selection}_{name}.xml"),
                                                             selection, args.cluster), res=args.res)
@@ -149,6 +161,9 @@ def main():
             for kind in ("tree", "uniform"):
                 a = row[kind]
                 row[f"gain_{kind}"] = (s["relative_mse"] * s["seconds"]) / (a["relative_mse"] * a["seconds"])
+                if "builtin" in row:
+                    b = row["builtin"]
+                    row[f"gain_{kind}_builtin"] = (b["relative_mse"] * b["seconds"]) / (a["relative_mse"] * a["seconds"])
             rows.append(row)
             print(f"{name}: {row['luminaires']} luminaires; separate rel. MSE {s['relative_mse']:.3g} in "
                   f"{s['seconds']:.2f} s; " + "; ".join(
@@ -157,15 +172,23 @@ def main():
                       for k in ("tree", "uniform")), flush=True)
     with open(args.out, "w") as f:
         json.dump(rows, f, indent=1)
-    print("| scene | luminaires | separate: rel. MSE, time (s) | panels, tree: rel. MSE, time (s) | panels, uniform: "
-          "rel. MSE, time (s) | equal-time MSE gain: tree; uniform | mean − reference (%): separate; tree; uniform |")
-    print("|---|---|---|---|---|---|---|")
+    print(table(rows))
+
+
+def table(rows):
+    lines = ["| scene | luminaires | Mitsuba area: rel. MSE, time (s) | separate photometric_area | panels, tree | "
+             "panels, uniform | equal-time MSE gain of tree; uniform (against separate; against Mitsuba area) | "
+             "mean − reference (%): separate; tree; uniform |", "|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        s, t, u = r["separate"], r["tree"], r["uniform"]
-        print(f"| {r['scene']} | {r['luminaires']} | {s['relative_mse']:.3g}, {s['seconds']:.2f} | {t['relative_mse']:.3g}, "
-              f"{t['seconds']:.2f} | {u['relative_mse']:.3g}, {u['seconds']:.2f} | {r['gain_tree']:.1f}×; "
-              f"{r['gain_uniform']:.1f}× | " + "; ".join(f"{100 * r[k]['bias']:+.2f} ± {100 * r[k]['bias_se']:.2f}"
-                                                          for k in ("separate", "tree", "uniform")) + " |")
+        cell = lambda k: f"{r[k]['relative_mse']:.3g}, {r[k]['seconds']:.2f}" if k in r else "–"     # noqa: E731
+        gains = f"{r['gain_tree']:.1f}×; {r['gain_uniform']:.1f}×"
+        if "builtin" in r:
+            gains += f" ({r['gain_tree_builtin']:.1f}×; {r['gain_uniform_builtin']:.1f}×)"
+        lines.append(f"| {r['scene']} | {r['luminaires']} | {cell('builtin')} | {cell('separate')} | {cell('tree')} | "
+                     f"{cell('uniform')} | {gains} | " + "; ".join(
+                         f"{100 * r[k]['bias']:+.2f} ± {100 * r[k]['bias_se']:.2f}" for k in ("separate", "tree", "uniform"))
+                     + " |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

@@ -89,31 +89,29 @@ def test_panels_are_one_emitter_and_the_same_light_as_separate_rectangles(filena
 @pytest.mark.parametrize("options", [{}, {"selection": "uniform"}], ids=["tree", "uniform"])
 def test_selection_is_unbiased_with_mis_and_the_tree_beats_separate_emitters(options, filename):
     """Mitsuba's direct integrator with one emitter and one BSDF sample (MIS: pdf_direction of
-    the panel a BSDF ray hits), 16 seeds × 16 spp. Lambertian panels: against photometric_direct
-    (exact for them) at the same seeds, the mean difference within 3 standard errors. Wall-washers
-    (where photometric_direct evaluates each leaf's radiance at its centre): the same mean as the
-    six separate photometric_area rectangles within 3 combined standard errors. With the tree, the
-    MSE at least 3× lower than the separate rectangles' (Mitsuba's uniform choice of emitter;
-    measured 300× Lambertian, 30× wall-washers; uniform selection: the same MSE as separate emitters)."""
+    the panel a BSDF ray hits), 16 seeds × 16 spp, against photometric_direct at the same seeds
+    with point_ratio 50 (by default it takes a panel farther than 5 sizes as a point, the lighting
+    five-times rule: −0.65 % on these wall-washers' floor, measured; at 50, +0.07 ± 0.04 %): the
+    mean difference within 3 standard errors (and, for the wall-washers, 0.2 % for the walk's
+    leaf-centre radiance); the six separate rectangles alike. With the tree, the MSE at least 3×
+    lower than the separate rectangles' (Mitsuba's uniform choice of emitter; measured 300×
+    Lambertian, 30× wall-washers; uniform selection: the same MSE as separate emitters)."""
     out = {}
+    slack = 1e-5 if filename is None else 2e-3
     for name, lights in (("separate", rectangles(filename)), ("panels", panels(filename, **options))):
         s = scene(lights, box=False)
-        diffs, errs, means = [], [], []
+        means, errs = [], []
         for k in range(16):
             img = render(s, {"type": "direct", "emitter_samples": 1, "bsdf_samples": 1}, 16, seed=k)
-            ref = render(s, {"type": "photometric_direct"}, 16, seed=k)
-            diffs.append(img.mean() - ref.mean())
+            ref = render(s, {"type": "photometric_direct"}, 16, seed=k)        # the same pixel positions
             means.append(img.mean())
             errs.append(((img - ref) ** 2).mean())
-        out[name] = dict(bias=np.mean(diffs), se_bias=np.std(diffs, ddof=1) / 4.0, mean=np.mean(means),
-                         se=np.std(means, ddof=1) / 4.0, mse=np.mean(errs), level=ref.mean())
-    p, q = out["panels"], out["separate"]
-    if filename is None:
-        assert abs(p["bias"]) <= 3 * p["se_bias"] + 1e-5 * p["level"], out
-    else:
-        assert abs(p["mean"] - q["mean"]) <= 3 * np.hypot(p["se"], q["se"]), out
+        out[name] = dict(mean=np.mean(means), se=np.std(means, ddof=1) / 4.0, mse=np.mean(errs))
+    exact = render(s, {"type": "photometric_direct", "point_ratio": 50.0}, 16, seed=99).mean()
+    for name, r in out.items():
+        assert abs(r["mean"] - exact) <= 3 * r["se"] + slack * exact, (name, exact, out)
     if options.get("selection", "tree") == "tree":
-        assert q["mse"] > 3.0 * p["mse"], out
+        assert out["separate"]["mse"] > 3.0 * out["panels"]["mse"], out
 
 
 def test_light_tracing_and_path_tracing_agree():
