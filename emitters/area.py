@@ -54,9 +54,9 @@ PLUGIN = "photometric_area"
 
 
 def define(mi, dr):
-    from .common import (checked_at_first_use, color_norm, from_frame, load_emission, luminaire_frame, opaque_rows, offset_origin,
-                         plugin_error, put_emission, reload_file, shares_luminaire, spectral_tools,
-                         subdivision_settings, to_frame)
+    from .common import (checked_at_first_use, color_norm, direction_sample, from_frame, load_emission,
+                         luminaire_frame, offset_origin, opaque_rows, plugin_error, put_emission, reload_file,
+                         shares_luminaire, spectral_tools, subdivision_settings, to_frame)
     from .subdivision import PlanarSource
 
     shifted = spectral_tools(mi, dr)
@@ -152,39 +152,15 @@ def define(mi, dr):
         # -- direct sampling -----------------------------------------------------------
         def sample_direction(self, it, sample, active=True):
             src = self._geo()
-            u0, u1, v0, v1, prob, depth, xi = src.descend(it.p, it.n, xi=(sample.x, sample.y), active=active)
-            u, v, density, inside = src.sample_in_leaf(it.p, it.n, u0, u1, v0, v1, depth, xi)
-            p = src.point(u, v)
-            d = mi.Vector3f(p - it.p)
-            dist = dr.norm(d)
-            w = d / dist
-            cos_s = -dr.dot(w, src.jit.n)
-            area_pdf = prob * density
-            ok = mi.Bool(active) & inside & (cos_s > 0) & (dist > 0) & (area_pdf > 0)
-            ds = dr.zeros(mi.DirectionSample3f)
-            ds.p = p
-            ds.n = mi.Normal3f(src.jit.n)
-            ds.uv = mi.Point2f(u, v)
-            ds.time = it.time
-            ds.pdf = dr.select(ok, area_pdf * dist * dist / cos_s, 0.0)
-            ds.delta = mi.Bool(False)
-            ds.emitter = mi.EmitterPtr(self)
-            ds.d = w
-            ds.dist = dist
+            u, v, p, w, dist, cos_s, area_pdf, ok = src.sample_point(it.p, it.n, (sample.x, sample.y), active)
+            ds = direction_sample(mi, dr, self, it, p, src.jit.n, mi.Point2f(u, v), w, dist,
+                                  dr.select(ok, area_pdf * dist * dist / cos_s, 0.0), False)
             si = self._si(it.wavelengths, p, ds.uv)
             weight = self._radiance_cos(si, -w, cos_s, ok) / (area_pdf * dist * dist)
             return ds, dr.select(ok, weight, 0.0)
 
         def pdf_direction(self, it, ds, active=True):
-            src = self._geo()
-            u, v = src.uv(ds.p)
-            u0, u1, v0, v1, prob, depth, _ = src.descend(it.p, it.n, target_uv=(u, v), active=active)
-            d = mi.Vector3f(ds.p - it.p)
-            dist2 = dr.squared_norm(d)
-            cos_s = -dr.dot(d, src.jit.n) * dr.rsqrt(dist2)
-            pdf = prob * src.leaf_density(it.p, it.n, u0, u1, v0, v1, depth, u, v) * dist2 / cos_s
-            ok = mi.Bool(active) & (cos_s > 0) & (src.height(it.p) > 0)
-            return dr.select(ok, pdf, 0.0)
+            return self._geo().pdf_point(it.p, it.n, ds.p, active)
 
         def eval_direction(self, it, ds, active=True):
             src = self._geo()

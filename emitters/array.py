@@ -40,7 +40,7 @@ PLUGIN = "photometric_array"
 
 
 def define(mi, dr):
-    from .common import choice, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
+    from .common import choice, direction_sample, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
     from photometry.solid import stack_octahedral
 
@@ -269,14 +269,9 @@ def define(mi, dr):
             index, prob, emission = self._choose(it, sample, active)
             p, w, dist2, value = emission if emission is not None else self._emission(it, index, None, active)
             dist = dr.sqrt(dist2)
-            ds = dr.zeros(mi.DirectionSample3f)
-            ds.p, ds.d, ds.dist = p, dr.select(dist > 0, w, mi.Vector3f(0.0, 0.0, 1.0)), dist
-            ds.n = mi.Normal3f(0.0)
-            ds.uv = mi.Point2f(mi.Float(index), 0.0)
-            ds.time = it.time
-            ds.pdf = dr.select(prob > 0, prob, 1.0)
-            ds.delta = mi.Bool(True)
-            ds.emitter = mi.EmitterPtr(self)
+            ds = direction_sample(mi, dr, self, it, p, mi.Vector3f(0.0), mi.Point2f(mi.Float(index), 0.0),
+                                  dr.select(dist > 0, w, mi.Vector3f(0.0, 0.0, 1.0)), dist,
+                                  dr.select(prob > 0, prob, 1.0), True)
             ok = active & (prob > 0) & (dist > 0)
             return ds, dr.select(ok, value * dr.rcp(ds.pdf), 0.0)
 

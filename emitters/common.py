@@ -285,6 +285,16 @@ def from_frame(mi, dr, rows, v):
     return mi.Vector3f(rows[0] * v.x + rows[1] * v.y + rows[2] * v.z)
 
 
+def direction_sample(mi, dr, emitter, it, p, n, uv, d, dist, pdf, delta):
+    """Mitsuba's DirectionSample3f of a light sample from ``it``: the emitter's point p (normal
+    n, uv), the unit direction d to it and its distance, the sample's pdf and whether it is a delta."""
+    ds = dr.zeros(mi.DirectionSample3f)
+    ds.p, ds.n, ds.uv, ds.time = mi.Point3f(p), mi.Normal3f(n), mi.Point2f(uv), it.time
+    ds.pdf, ds.delta, ds.emitter = mi.Float(pdf), mi.Bool(delta), mi.EmitterPtr(emitter)
+    ds.d, ds.dist = mi.Vector3f(d), mi.Float(dist)
+    return ds
+
+
 def checked_at_first_use(emitter, read, dark):
     """``read()`` (what a surface luminaire learns from its shape at first use), and when its check
     fails, ``dark()`` first: the emitter then holds stand-in geometry and scale 0. Dr.Jit traces

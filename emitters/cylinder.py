@@ -47,9 +47,9 @@ PLUGIN = "photometric_cylinder"
 
 
 def define(mi, dr):
-    from .common import (checked_at_first_use, choice, color_norm, from_frame, load_emission, reload_file, offset_origin, opaque_rows,
-                         plugin_error, put_emission, reconstruction_settings, renamed, shares_luminaire,
-                         spectral_tools, subdivision_settings, to_frame)
+    from .common import (checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
+                         offset_origin, opaque_rows, plugin_error, put_emission, reconstruction_settings,
+                         reload_file, renamed, shares_luminaire, spectral_tools, subdivision_settings, to_frame)
     from .subdivision import PlanarSource, descend_bintree, normalised_fit, opaque_geometry
 
     shifted = spectral_tools(mi, dr)
@@ -406,16 +406,8 @@ def define(mi, dr):
             end_dist = dist
             if t.planar:
                 end_dist = self._tube_hit(it.p, w, dist)
-            ds = dr.zeros(mi.DirectionSample3f)
-            ds.p = mi.Point3f(mi.Vector3f(it.p) + w * end_dist)
-            ds.n = mi.Normal3f(normal)
-            ds.uv = mi.Point2f(0.0)
-            ds.time = it.time
-            ds.pdf = dr.select(ok, density * dist * dist / cos_s, 0.0)
-            ds.delta = is_cap
-            ds.emitter = mi.EmitterPtr(self)
-            ds.d = w
-            ds.dist = end_dist
+            ds = direction_sample(mi, dr, self, it, mi.Vector3f(it.p) + w * end_dist, normal, mi.Point2f(0.0), w, end_dist,
+                                  dr.select(ok, density * dist * dist / cos_s, 0.0), is_cap)
             radiance = self._radiance(self._si(it.wavelengths), -w, ok)
             weight = radiance * cos_s / dr.maximum(density * dist * dist, 1e-30)
             return ds, dr.select(ok, weight, 0.0)

@@ -122,9 +122,9 @@ def check_layout(vertices, faces, uv, where):
 def define(mi, dr):
     import types
 
-    from .common import (checked_at_first_use, choice, color_norm, load_emission, offset_origin, plugin_error, put_emission, reload_file,
-                         shares_luminaire, spectral_tools, subdivision_settings, texture_luminance, to_frame,
-                         from_frame)
+    from .common import (checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
+                         offset_origin, plugin_error, put_emission, reload_file, shares_luminaire,
+                         spectral_tools, subdivision_settings, texture_luminance, to_frame)
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
     from .subdivision import SPLITS, PlanarSource
 
@@ -402,25 +402,11 @@ def define(mi, dr):
         def sample_direction(self, it, sample, active=True):
             index, prob, xi = self._choose(it, sample, active)
             src, rows = self._panel(index, active)
-            u0, u1, v0, v1, leaf_prob, depth, xi = src.descend(it.p, it.n, xi=(xi.x, xi.y), active=active)
-            u, v, density, _ = src.sample_in_leaf(it.p, it.n, u0, u1, v0, v1, depth, xi)
-            p = src.point(u, v)
-            d = mi.Vector3f(p - it.p)
-            dist = dr.norm(d)
-            w = d / dist
-            cos_s = -dr.dot(w, src.jit.n)
-            area_pdf = prob * leaf_prob * density
-            ok = mi.Bool(active) & (cos_s > 0) & (dist > 0) & (area_pdf > 0)
-            ds = dr.zeros(mi.DirectionSample3f)
-            ds.p = p
-            ds.n = mi.Normal3f(src.jit.n)
-            ds.uv = mi.Point2f(2.0 * mi.Float(index) + u, v)
-            ds.time = it.time
-            ds.pdf = dr.select(ok, area_pdf * dist * dist / cos_s, 0.0)
-            ds.delta = mi.Bool(False)
-            ds.emitter = mi.EmitterPtr(self)
-            ds.d = w
-            ds.dist = dist
+            u, v, p, w, dist, cos_s, area_pdf, ok = src.sample_point(it.p, it.n, (xi.x, xi.y), active)
+            area_pdf *= prob
+            ok &= area_pdf > 0
+            ds = direction_sample(mi, dr, self, it, p, src.jit.n, mi.Point2f(2.0 * mi.Float(index) + u, v), w, dist,
+                                  dr.select(ok, area_pdf * dist * dist / cos_s, 0.0), False)
             si = self._si(it.wavelengths, p, ds.uv)
             weight = self._radiance_cos(si, src, rows, index, -w, cos_s, ok) / (area_pdf * dist * dist)
             return ds, dr.select(ok, weight, 0.0)
@@ -429,15 +415,7 @@ def define(mi, dr):
             self._prepare()
             index = self.index_of_uv(ds.uv, self.count)
             src, _ = self._panel(index, active)
-            u, v = src.uv(ds.p)
-            u0, u1, v0, v1, prob, depth, _ = src.descend(it.p, it.n, target_uv=(u, v), active=active)
-            d = mi.Vector3f(ds.p - it.p)
-            dist2 = dr.squared_norm(d)
-            cos_s = -dr.dot(d, src.jit.n) * dr.rsqrt(dist2)
-            pdf = self.selection_pdf(it, index, active) * prob * \
-                src.leaf_density(it.p, it.n, u0, u1, v0, v1, depth, u, v) * dist2 / cos_s
-            ok = mi.Bool(active) & (cos_s > 0) & (src.height(it.p) > 0)
-            return dr.select(ok, pdf, 0.0)
+            return self.selection_pdf(it, index, active) * src.pdf_point(it.p, it.n, ds.p, active)
 
         def eval_direction(self, it, ds, active=True):
             """Radiance of the sample's panel toward ``it``. Differentiated (prb recomputes a

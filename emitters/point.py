@@ -38,9 +38,9 @@ PLUGIN = "photometric_point"
 
 
 def define(mi, dr):
-    from .common import (color_norm, constant_texture, intensity_key, frame_of, from_frame, luminaire, number,
-                         put_filename, reconstruction_settings, reload_file, shares_luminaire, spectral_tools,
-                         to_frame)
+    from .common import (color_norm, constant_texture, direction_sample, frame_of, from_frame, intensity_key,
+                         luminaire, number, put_filename, reconstruction_settings, reload_file,
+                         shares_luminaire, spectral_tools, to_frame)
 
     _shifted = spectral_tools(mi, dr)
     TRANSFORM = getattr(mi, "AffineTransform4f", None) or mi.Transform4f
@@ -98,17 +98,9 @@ def define(mi, dr):
             d = mi.Vector3f(p - it.p)
             dist = dr.norm(d)
             inv_dist = dr.rcp(dist)
-            ds = dr.zeros(mi.DirectionSample3f)
-            ds.p = p
-            ds.n = mi.Normal3f(0.0)
-            ds.uv = mi.Point2f(0.0)
-            ds.time = it.time
-            ds.pdf = mi.Float(1.0)
-            ds.delta = mi.Bool(True)
-            ds.emitter = mi.EmitterPtr(self)
             # At the light itself there is no direction: any unit vector, with zero weight.
-            ds.d = dr.select(dist > 0, d * inv_dist, mi.Vector3f(0.0, 0.0, 1.0))
-            ds.dist = dist
+            ds = direction_sample(mi, dr, self, it, p, mi.Vector3f(0.0), mi.Point2f(0.0),
+                                  dr.select(dist > 0, d * inv_dist, mi.Vector3f(0.0, 0.0, 1.0)), dist, 1.0, True)
             return ds, self.eval_direction(it, ds, active)
 
         def pdf_direction(self, it, ds, active=True):

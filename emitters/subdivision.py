@@ -281,6 +281,33 @@ class PlanarSource:
             go, omega, xi, target_uv)
         return u0, u1, v0, v1, prob, depth, (x, y)
 
+    # -- a light sample, and its density ----------------------------------------------
+    def sample_point(self, r, nr, xi, active):
+        """A point of the source for receivers r (normals nr) from two uniforms xi: its (u, v),
+        world point, the unit direction to it, its distance, cos θ there, its density per unit
+        source area, and whether it is a valid sample."""
+        u0, u1, v0, v1, prob, depth, xi = self.descend(r, nr, xi=xi, active=active)
+        u, v, density, inside = self.sample_in_leaf(r, nr, u0, u1, v0, v1, depth, xi)
+        p = self.point(u, v)
+        d = mi.Vector3f(p - r)
+        dist = dr.norm(d)
+        w = d / dist
+        cos_s = -dr.dot(w, self.jit.n)
+        area_pdf = prob * density
+        ok = mi.Bool(active) & inside & (cos_s > 0) & (dist > 0) & (area_pdf > 0)
+        return u, v, p, w, dist, cos_s, area_pdf, ok
+
+    def pdf_point(self, r, nr, p, active):
+        """The solid-angle density of ``sample_point`` giving the source point p."""
+        u, v = self.uv(p)
+        u0, u1, v0, v1, prob, depth, _ = self.descend(r, nr, target_uv=(u, v), active=active)
+        d = mi.Vector3f(p - r)
+        dist2 = dr.squared_norm(d)
+        cos_s = -dr.dot(d, self.jit.n) * dr.rsqrt(dist2)
+        pdf = prob * self.leaf_density(r, nr, u0, u1, v0, v1, depth, u, v) * dist2 / cos_s
+        ok = mi.Bool(active) & (cos_s > 0) & (self.height(r) > 0)
+        return dr.select(ok, pdf, 0.0)
+
     # -- sampling a point in a leaf -------------------------------------------------
     def whole_disk(self, depth):
         """Leaves that are the whole disk are sampled in the disk itself (no rejection)."""

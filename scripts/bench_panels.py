@@ -22,7 +22,6 @@ import os
 import re
 import sys
 import tempfile
-import time
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -106,13 +105,6 @@ def panels_xml(mi, separate, out, selection, cluster):
     return out
 
 
-def timed_render(mi, scene, integrator, spp, seed):
-    mi.render(scene, integrator=integrator, spp=spp, seed=seed + 1000)       # warm-up: compile
-    start = time.perf_counter()
-    img = np.array(mi.render(scene, integrator=integrator, spp=spp, seed=seed), dtype=np.float64)
-    return img, time.perf_counter() - start
-
-
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--res", type=int, default=96)
@@ -127,7 +119,7 @@ def main():
     mi.set_variant("llvm_ad_rgb")
     import emitters
     emitters.register()
-    from bench_selection import hall
+    from bench_selection import hall, timed_render
     from emitters.common import LUMA
     direct = mi.load_dict({"type": "direct", "hide_emitters": True})
     rows = []

@@ -11,6 +11,9 @@
   near side (y = −1), 8 m high with a 1.5 m outreach, each carrying the bundled road lantern
   (C = 90° across the road, 7 × the file's lumens).
 
+The office also comes as ``office_panels.xml``: its luminaires as rectangles (600 × 600 troffers,
+200 mm wall-washers and downlights), each kind one ``photometric_panels`` mesh.
+
 Each comes as ``*_photometric.xml`` and as ``*_lambert.xml``, where every luminaire is an
 isotropic point of the same lumens at the same place, the comparison a designer makes
 between a manufacturer's file and "a lamp of so many lumens". The files are defaults
@@ -90,13 +93,29 @@ OFFICE = dict(x=6.0, y=4.0, height=2.8, work_plane=0.8,
               downlight=dict(file="spot", scale=1.0, xs=np.arange(-5.5, 5.6, 1.0)))
 
 
-def office(lambert):
+def office_luminaires():
+    """The office's luminaires: (id, file key, file, scale, position, rotations) of each."""
+    o, out = OFFICE, []
+    t = o["troffer"]
+    for k, (y, x) in enumerate((y, x) for y in t["ys"] for x in t["xs"]):
+        out.append((f"troffer_{k:02d}", "troffer", t["file"], t["scale"], (x, y, o["height"] - 0.05), [("x", 180)]))
+    w = o["washer"]
+    k = 0
+    for wall in (1, -1):
+        for x in w["xs"]:
+            # down (x 180) puts local +X at world +X; a turn about z aims C = 0 at the wall (±y)
+            out.append((f"washer_{k:02d}", "washer", w["file"], w["scale"], (x, wall * (o["y"] - w["inset"]), o["height"] - 0.05),
+                        [("x", 180), ("z", 90 * wall)]))
+            k += 1
+    d = o["downlight"]
+    for k, x in enumerate(d["xs"]):
+        out.append((f"downlight_{k:02d}", "downlight", d["file"], d["scale"], (x, 0.0, o["height"] - 0.05), [("x", 180)]))
+    return out
+
+
+def office_room(defaults):
     o = OFFICE
     X, Y, H = o["x"], o["y"], o["height"]
-    files = {"troffer": "troffer", "washer": "wallwasher", "downlight": "spot"}
-    defaults = "".join(f'    <default name="{k}" value="luminaires/{v}.ies"/>\n' for k, v in files.items()) \
-        if not lambert else ""
-    defaults += MODE if not lambert else ""
     out = [HEADER.format(defaults=defaults, fov=70, origin="-5.6, -3.6, 2.3", target="1.5, 1.2, 0.6")]
     out.append('    <bsdf type="diffuse" id="floor"><rgb name="reflectance" value="0.3, 0.3, 0.3"/></bsdf>\n'
                '    <bsdf type="diffuse" id="wall"><rgb name="reflectance" value="0.7, 0.7, 0.68"/></bsdf>\n'
@@ -118,34 +137,76 @@ def office(lambert):
                 for y0, y1 in ((cy + 0.02, cy + 0.8), (cy - 0.8, cy - 0.02)):
                     out.append(box((x0, y0, 0.72), (x0 + 1.56, y1, 0.75), "desk"))
             out.append(box((cx - 2.4, cy - 0.015, 0.0), (cx + 2.4, cy + 0.015, 1.05), "screen"))
+    return out
+
+
+OFFICE_FILES = {"troffer": "troffer", "washer": "wallwasher", "downlight": "spot"}
+
+
+def office(lambert):
+    o = OFFICE
+    defaults = "".join(f'    <default name="{k}" value="luminaires/{v}.ies"/>\n' for k, v in OFFICE_FILES.items()) \
+        if not lambert else ""
+    defaults += MODE if not lambert else ""
+    out = office_room(defaults)
     lum = []
-    t = o["troffer"]
-    lm = flux(t["file"])
-    lum.append(f"    <!-- {len(t['xs']) * len(t['ys'])} recessed troffers on a 2 m grid, aimed down, "
-               f"C = 0 deg along x ({t['scale']:g} x {lm:.0f} lm each) -->\n")
-    k = 0
-    for y in t["ys"]:
-        for x in t["xs"]:
-            lum.append(luminaire(f"troffer_{k:02d}", "troffer", t["scale"], lm, (x, y, H - 0.05), [("x", 180)], lambert))
-            k += 1
-    w = o["washer"]
-    lm = flux(w["file"])
-    lum.append(f"    <!-- {2 * len(w['xs'])} wall-washers {w['inset']:g} m from the long walls, "
-               f"C = 0 deg (their throw) at the wall ({lm:.0f} lm each) -->\n")
-    k = 0
-    for wall in (1, -1):
-        for x in w["xs"]:
-            # down (x 180) puts local +X at world +X; a turn about z aims C = 0 at the wall (±y)
-            lum.append(luminaire(f"washer_{k:02d}", "washer", w["scale"], lm, (x, wall * (Y - w["inset"]), H - 0.05),
-                                 [("x", 180), ("z", 90 * wall)], lambert))
-            k += 1
-    d = o["downlight"]
-    lm = flux(d["file"])
-    lum.append(f"    <!-- {len(d['xs'])} narrow downlights along the central walkway ({lm:.0f} lm each) -->\n")
-    for k, x in enumerate(d["xs"]):
-        lum.append(luminaire(f"downlight_{k:02d}", "downlight", d["scale"], lm, (x, 0.0, H - 0.05), [("x", 180)],
-                             lambert))
+    notes = {"troffer": lambda t, lm: f"{len(t['xs']) * len(t['ys'])} recessed troffers on a 2 m grid, aimed down, "
+                                      f"C = 0 deg along x ({t['scale']:g} x {lm:.0f} lm each)",
+             "washer": lambda w, lm: f"{2 * len(w['xs'])} wall-washers {w['inset']:g} m from the long walls, "
+                                     f"C = 0 deg (their throw) at the wall ({lm:.0f} lm each)",
+             "downlight": lambda d, lm: f"{len(d['xs'])} narrow downlights along the central walkway ({lm:.0f} lm each)"}
+    seen = set()
+    for ident, key, file, scale, at, rotations in office_luminaires():
+        lm = flux(file)
+        if key not in seen:
+            seen.add(key)
+            lum.append(f"    <!-- {notes[key](o[key], lm)} -->\n")
+        lum.append(luminaire(ident, key, scale, lm, at, rotations, lambert))
     return "".join(out + lum) + "</scene>\n"
+
+
+# Panel sizes (m) of the office's luminaires as photometric_panels: a 600 × 600 troffer, 200 mm
+# wall-washers and downlights.
+PANEL_SIZES = {"troffer": (0.6, 0.6), "washer": (0.2, 0.2), "downlight": (0.2, 0.2)}
+
+
+def panel_pose(at, rotations, size):
+    """A rectangle's to_world (numpy): scaled to ``size``, rotated in turn, moved to ``at``."""
+    def rot(axis, degrees):
+        c, s = math.cos(math.radians(degrees)), math.sin(math.radians(degrees))
+        i, j = {"x": (1, 2), "y": (2, 0), "z": (0, 1)}[axis]
+        m = np.eye(4)
+        m[i, i], m[i, j], m[j, i], m[j, j] = c, -s, s, c
+        return m
+    m = np.diag([size[0] / 2, size[1] / 2, 1.0, 1.0])
+    for axis, degrees in rotations:
+        m = rot(axis, degrees) @ m
+    m[:3, 3] = at
+    return m
+
+
+def office_panels():
+    """The photometric office with each kind of luminaire one photometric_panels mesh (a PLY
+    beside the scene), at the point version's places and scales."""
+    import sys
+    sys.path.insert(0, os.path.join(HERE, ".."))
+    from emitters.panels import write_panels_ply
+    defaults = "".join(f'    <default name="{k}" value="luminaires/{v}.ies"/>\n' for k, v in OFFICE_FILES.items())
+    out = office_room(defaults + MODE)
+    groups = {}
+    for ident, key, file, scale, at, rotations in office_luminaires():
+        groups.setdefault(key, []).append((scale, panel_pose(at, rotations, PANEL_SIZES[key])))
+    for key, members in groups.items():
+        ply = f"office_panels_{key}.ply"
+        write_panels_ply(os.path.join(SCENES, ply), [m for _, m in members])
+        w, h = PANEL_SIZES[key]
+        out.append(f"    <!-- {len(members)} {key} panels of {w:g} x {h:g} m, one mesh and one emitter -->\n"
+                   f'    <shape type="ply" id="{key}s"><string name="filename" value="{ply}"/>'
+                   '<bsdf type="diffuse"><rgb name="reflectance" value="0.8, 0.8, 0.8"/></bsdf>\n'
+                   f'        <emitter type="photometric_panels"><string name="filename" value="${key}"/>'
+                   '<string name="mode" value="$mode"/>'
+                   f'<string name="dimming" value="{" ".join(fmt(s) for s, _ in members)}"/></emitter></shape>\n')
+    return "".join(out) + "</scene>\n"
 
 
 STREET = dict(poles=20, spacing=30.0, height=8.0, outreach=1.5, road=7.0, pavement=2.0, scale=7.0)
@@ -201,6 +262,10 @@ def main():
             with open(path, "w", newline="\n") as f:
                 f.write(comment + text)
             print(f"wrote scenes/{name}_{kind}.xml")
+    with open(os.path.join(SCENES, "office_panels.xml"), "w", newline="\n") as f:
+        f.write("<!-- The open-plan office, its 48 luminaires as three photometric_panels meshes (scripts/make_scenes.py).\n"
+                "     photometric render scenes/office_panels.xml -o out/office_panels.exr -->\n" + office_panels())
+    print("wrote scenes/office_panels.xml and its meshes")
 
 
 if __name__ == "__main__":

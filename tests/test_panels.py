@@ -330,3 +330,20 @@ def test_a_broken_luminaire_raises_once_then_leaves_other_scenes_alone(bad):
     expected = render(scene(panels(), res=16), {"type": "direct"}, 4, seed=3)
     assert render(good, {"type": "direct"}, 4, seed=3) == pytest.approx(expected, rel=1e-5)
     assert broken.emitters()[0] is not None
+
+
+def test_the_panel_office_lights_its_work_plane_as_the_point_office():
+    """scenes/office_panels.xml (troffers, asymmetric wall-washers and downlights as three panel
+    meshes, from their PLYs) against scenes/office_photometric.xml (the same luminaires as points):
+    lux on a 12 × 8 work-plane grid within 2 % at every point (measured: 0.990–1.000, the panels'
+    near field), so the panels' poses, frames and scales follow the points'."""
+    from emitters.illuminance import compute, grid_points
+    points, *_ = grid_points(2, 0.8, (-5.5, 5.5, -3.5, 3.5), 12, 8)
+    points = points.reshape(-1, 3)
+    lux = {}
+    for name in ("office_photometric", "office_panels"):
+        s = mi.load_file(os.path.join(SCENES, f"{name}.xml"))
+        lux[name] = compute(mi, dr, s, mi.load_dict({"type": "photometric_direct"}), points, (0, 0, 1))
+    assert len(s.emitters()) == 3 and lux["office_photometric"].min() > 300
+    ratio = lux["office_panels"] / lux["office_photometric"]
+    assert 0.98 < ratio.min() and ratio.max() < 1.02, (ratio.min(), ratio.max())
