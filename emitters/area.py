@@ -55,8 +55,9 @@ PLUGIN = "photometric_area"
 
 def define(mi, dr):
     from .common import (checked_at_first_use, color_norm, direction_sample, from_frame, load_emission,
-                         luminaire_frame, offset_origin, opaque_rows, plugin_error, put_emission, reload_file,
-                         shares_luminaire, spectral_tools, subdivision_settings, to_frame)
+                         luminaire_frame, offset_origin, opaque_rows, plugin_error, put_emission,
+                         recheck_after_edit, reload_file, shares_luminaire, spectral_tools,
+                         subdivision_settings, to_frame)
     from .subdivision import PlanarSource
 
     shifted = spectral_tools(mi, dr)
@@ -246,6 +247,7 @@ def define(mi, dr):
         def parameters_changed(self, keys):
             reload_file(self, PLUGIN, keys)
             if not keys or "parent" in keys:
+                recheck_after_edit(self)
                 self.source = None               # the shape moved: read its geometry again at next use
             self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)

@@ -311,8 +311,18 @@ def checked_at_first_use(emitter, read, dark):
         import mitsuba as mi
         emitter.broken = str(error)
         dark()
-        emitter.scale = mi.Float(0.0)
+        emitter.scale_before, emitter.scale = emitter.scale, mi.Float(0.0)
+        emitter.dark_scale = emitter.scale
         raise
+
+
+def recheck_after_edit(emitter):
+    """An edit (``parameters_changed``) is a new try: a luminaire that failed its first-use check
+    is checked again at its next use, with its own scale back unless the edit set a new one."""
+    if getattr(emitter, "broken", None):
+        emitter.broken = None
+        if emitter.scale is emitter.dark_scale:
+            emitter.scale = emitter.scale_before
 
 
 def opaque(x):

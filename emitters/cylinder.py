@@ -48,8 +48,9 @@ PLUGIN = "photometric_cylinder"
 
 def define(mi, dr):
     from .common import (checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
-                         offset_origin, opaque_rows, plugin_error, put_emission, reconstruction_settings,
-                         reload_file, renamed, shares_luminaire, spectral_tools, subdivision_settings, to_frame)
+                         offset_origin, opaque_rows, plugin_error, put_emission, recheck_after_edit,
+                         reconstruction_settings, reload_file, renamed, shares_luminaire, spectral_tools,
+                         subdivision_settings, to_frame)
     from .subdivision import PlanarSource, descend_bintree, normalised_fit, opaque_geometry
 
     shifted = spectral_tools(mi, dr)
@@ -526,6 +527,7 @@ def define(mi, dr):
         def parameters_changed(self, keys):
             reload_file(self, PLUGIN, keys)
             if not keys or "parent" in keys:
+                recheck_after_edit(self)
                 self.tube = None               # the shape moved: read its geometry again at next use
             self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)

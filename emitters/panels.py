@@ -29,6 +29,9 @@ selection : string, default "tree"
     every integrator stay unbiased); ``"uniform"``: 1/N, as Mitsuba picks its emitters.
 cluster : integer, default 8
     Panels per light-tree leaf (1 … 64).
+sampling_weight : float, default 1
+    Mitsuba's share of the mesh among the scene's emitters; the panel count weighs it as that many
+    separate emitters would be (Mitsuba picks an emitter before this one picks its panel).
 
 Frame: each panel's nadir is its normal (U × V), C = 0° along U, C = 90° along −V (as
 ``photometric_area`` on a rectangle with the same to_world).
@@ -123,8 +126,8 @@ def define(mi, dr):
     import types
 
     from .common import (checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
-                         offset_origin, plugin_error, put_emission, reload_file, shares_luminaire,
-                         spectral_tools, subdivision_settings, texture_luminance, to_frame)
+                         offset_origin, plugin_error, put_emission, recheck_after_edit, reload_file,
+                         shares_luminaire, spectral_tools, subdivision_settings, texture_luminance, to_frame)
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
     from .subdivision import SPLITS, PlanarSource
 
@@ -208,19 +211,24 @@ def define(mi, dr):
             return vertices.reshape(-1, 4, 3)
 
         def _dimming(self, count):
-            if self.dimming is not None and dr.width(self.dimming) == count:
+            """The dimming array: as set through ``mi.traverse``, else from the ``dimming`` string."""
+            if self.dimming is not None:
+                if dr.width(self.dimming) != count:
+                    raise plugin_error(PLUGIN, "dimming", f"must have {count} values (one per panel), "
+                                                          f"got {dr.width(self.dimming)}")
                 return
-            values = np.ones(count)
+            # (all ones where the string is refused, so that mi.traverse offers the array to set right)
+            self.dimming = mi.Float(np.ones(count, dtype=np.float32))
+            dr.make_opaque(self.dimming)
             if self.dimming_text:
                 try:
                     values = np.array([float(x) for x in str(self.dimming_text).replace(",", " ").split()])
                 except ValueError:
                     raise plugin_error(PLUGIN, "dimming", f"must be numbers, got {self.dimming_text!r}") from None
-                if len(values) != count or not np.all(values >= 0):
-                    raise plugin_error(PLUGIN, "dimming", f"must be {count} non-negative numbers (one per panel), "
-                                                          f"got {len(values)}")
-            self.dimming = mi.Float(values.astype(np.float32))
-            dr.make_opaque(self.dimming)
+                if len(values) != count:
+                    raise plugin_error(PLUGIN, "dimming", f"must be {count} numbers (one per panel), got {len(values)}")
+                self.dimming = mi.Float(values.astype(np.float32))
+                dr.make_opaque(self.dimming)
 
         def _prepare(self):
             """What depends on the mesh as a whole, at first use (host data only: this may run
@@ -231,15 +239,17 @@ def define(mi, dr):
 
         def _stand_in(self):
             """One dark panel, when the mesh is not one of panels (see ``checked_at_first_use``)."""
-            self.stand_in = {"vertex_positions": mi.Float(CORNERS.astype(np.float32).ravel())}
+            self.stand_in = {"vertex_positions": mi.Float(CORNERS.astype(np.float32).ravel()), "dimming": mi.Float(0.0)}
             self.count, self.tree = 1, None
-            self.dimming, self.luma = mi.Float(0.0), mi.Float(0.0)
             self.flux_distribution = mi.DiscreteDistribution(mi.Float(1.0))
 
         def _read(self):
             quads = self._read_mesh()
             self._dimming(self.count)
             dim = np.array(dr.detach(self.dimming), dtype=np.float64)
+            if not np.all(dim >= 0):
+                raise plugin_error(PLUGIN, "dimming", f"must not be negative (panel {int(np.argmin(dim))}: "
+                                                      f"{dim.min():g})")
             U, V = quads[:, 1] - quads[:, 0], quads[:, 3] - quads[:, 0]
             cross = np.cross(U, V)
             area = np.linalg.norm(cross, axis=1)
@@ -359,7 +369,8 @@ def define(mi, dr):
 
         # -- emission ----------------------------------------------------------------------
         def _factor(self, index, active):
-            return self.scale * self.color_norm * dr.gather(mi.Float, self.dimming, index, active)
+            dimming = self.stand_in["dimming"] if self.broken else self.dimming
+            return self.scale * self.color_norm * dr.gather(mi.Float, dimming, index, active)
 
         def _radiance_cos(self, si, src, rows, index, w, cos_s, active):
             """Radiance × cos θ toward unit world direction w (cos_s = cos θ at the panel)."""
@@ -523,10 +534,12 @@ def define(mi, dr):
             put_emission(self, callback)
             if self.get_shape() is not None:           # (none yet while the emitter loads alone)
                 self._prepare()
-                callback.put("dimming", self.dimming, mi.ParamFlags.Differentiable)
+                if self.dimming is not None:
+                    callback.put("dimming", self.dimming, mi.ParamFlags.Differentiable)
 
         def parameters_changed(self, keys):
             reload_file(self, PLUGIN, keys)
+            recheck_after_edit(self)
             self.color_norm = color_norm(mi, dr, self)
             dr.make_opaque(self.scale)
             if self.dimming is not None:

@@ -279,8 +279,9 @@ def test_a_mesh_that_is_not_panels_is_refused_with_the_reason(tmp_path):
 @pytest.mark.parametrize("extra,message", [
     ({"selection": "best"}, "parameter 'selection' must be one of"),
     ({"cluster": 0}, "parameter 'cluster' must be an integer in 1..64"),
-    ({"dimming": "1 2"}, "parameter 'dimming' must be 6 non-negative numbers"),
-    ({"dimming": "1 2 3 4 5 -1"}, "parameter 'dimming' must be 6 non-negative numbers"),
+    ({"dimming": "1 2"}, "parameter 'dimming' must be 6 numbers \\(one per panel\\), got 2"),
+    ({"dimming": "1 2 3 4 5 -1"}, "parameter 'dimming' must not be negative \\(panel 5: -1\\)"),
+    ({"dimming": "1 2 x"}, "parameter 'dimming' must be numbers"),
 ])
 def test_construction_errors_name_the_plugin_and_the_parameter(extra, message):
     with pytest.raises(Exception, match=message) as info:
@@ -347,3 +348,18 @@ def test_the_panel_office_lights_its_work_plane_as_the_point_office():
     assert len(s.emitters()) == 3 and lux["office_photometric"].min() > 300
     ratio = lux["office_panels"] / lux["office_photometric"]
     assert 0.98 < ratio.min() and ratio.max() < 1.02, (ratio.min(), ratio.max())
+
+
+def test_a_refused_dimming_set_right_through_traverse_renders_as_a_fresh_scene():
+    """An edit is a new try: the mesh refused for its dimming string (and dark since) is checked
+    again after ``params.update()``, and then renders as the scene built right."""
+    s = scene({"panels": mesh({"type": "photometric_panels", "filename": WALL, "dimming": "1 2"})}, res=16)
+    with pytest.raises(Exception) as info:
+        render(s, {"type": "direct"}, 4)
+    assert "parameter 'dimming' must be 6 numbers" in str(info.value.__cause__ or info.value)
+    params = mi.traverse(s)
+    params["panels.emitter.dimming"] = mi.Float(DIMMING)
+    params.update()
+    fresh = render(scene(panels(), res=16), {"type": "direct"}, 4, seed=2)
+    assert fresh.mean() > 0
+    np.testing.assert_allclose(render(s, {"type": "direct"}, 4, seed=2), fresh, rtol=1e-5, atol=1e-6 * fresh.max())
