@@ -10,7 +10,12 @@ tree selection, of one file and of 4 files; and uniform selection) against N ``p
 ``area``: N ``photometric_area`` 0.3 m panels against N built-in ``area``
 lights on the same rectangles; ``panels``: the same panels as one ``photometric_panels`` mesh per
 file (light tree selection, of one file and of 4 files; and uniform selection). A built-in/built-in pair in the same run is the control for the
-machine's noise. Reconstruction cache off, so "load" includes one fit per distinct file.
+machine's noise. Reconstruction cache off, so "load" includes one fit per distinct file. With
+``--rounds R`` every configuration of an N runs R times in turn, each in a fresh process, and the
+rows are medians (fresh processes differ by up to ±15 % on a small machine). Not in one process:
+Dr.Jit traces every live emitter into every render, so there the built-ins' scene would also pay
+for the other scenes' Python luminaires (measured: 256 built-in area lights 3.1 s a render beside
+two scenes of 256 photometric_area, against 0.95 s alone).
 """
 
 import photometry  # noqa: F401  (points Dr.Jit at a working LLVM before it starts)
@@ -20,22 +25,31 @@ import os
 import subprocess
 import sys
 
+import numpy as np
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 FILES = [os.path.join(HERE, "..", "scenes", "luminaires", f"{n}.ies") for n in ("troffer", "batwing", "wallwasher", "road")]
 
 
-def child(n, light, files, spp, res):
-    """Run in the fresh process: build, load, render, measure."""
-    import resource
-    import time
+CONFIGS = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
+           "array": [("point", 1), ("point", 1), ("photometric_array", 1), ("photometric_array", 4),
+                     ("photometric_array_uniform", 1), ("photometric_array_uniform", 4)],
+           "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)],
+           "panels": [("area", 1), ("area", 1), ("photometric_panels", 1), ("photometric_panels", 4),
+                      ("photometric_panels_uniform", 1)]}
 
-    import drjit as dr
+
+def start_mitsuba():
     import mitsuba as mi
-    import numpy as np
     mi.set_variant("llvm_ad_rgb")
     import emitters
-    from emitters.panels import panels_mesh
     emitters.register()
+    return mi
+
+
+def build(mi, n, light, files, spp, res):
+    """The scene of N luminaires of a configuration, loaded."""
+    from emitters.panels import panels_mesh
     T = mi.ScalarTransform4f
     side = max(1, int(round(n ** 0.5)))
     scene = {"type": "scene", "integrator": {"type": "path", "max_depth": 3},
@@ -46,6 +60,8 @@ def child(n, light, files, spp, res):
                         "sampler": {"type": "independent", "sample_count": spp}},
              "floor": {"type": "rectangle", "to_world": T().translate([side / 2, side / 2, 0]).scale(side + 4),
                        "bsdf": {"type": "diffuse"}}}
+    panels = {}
+    selection = "uniform" if light.endswith("uniform") else "tree"
     for i in range(n):
         pose = T().translate([float(i % side), float(i // side), 3.0]).rotate([1, 0, 0], 180)
         f = FILES[i % files]
@@ -54,35 +70,43 @@ def child(n, light, files, spp, res):
         elif light == "photometric_point":
             scene[f"l{i}"] = {"type": "photometric_point", "filename": f, "to_world": pose}
         elif light.startswith("photometric_array"):
-            selection = "uniform" if light.endswith("uniform") else "tree"
             scene.setdefault("lamps", {"type": "photometric_array", "selection": selection})[f"l{i}"] = \
                 {"type": "photometric_point", "filename": f, "to_world": pose}
         elif light.startswith("photometric_panels"):
-            selection = "uniform" if light.endswith("uniform") else "tree"
-            scene.setdefault("panels", {}).setdefault(f, []).append(np.array((pose @ T().scale(0.15)).matrix))
-            scene.setdefault("panel_selection", selection)
+            panels.setdefault(f, []).append(np.array((pose @ T().scale(0.15)).matrix))
         elif light == "area":
             scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
                               "emitter": {"type": "area", "radiance": 500.0}}
         else:
             scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
                               "emitter": {"type": "photometric_area", "filename": f}}
-    start = time.perf_counter()
-    selection = scene.pop("panel_selection", None)
-    for k, (f, poses) in enumerate(scene.pop("panels", {}).items()):
+    for k, (f, poses) in enumerate(panels.items()):
         scene[f"panels{k}"] = panels_mesh(mi, poses, {"type": "photometric_panels", "filename": f,
                                                       "selection": selection})
-    s = mi.load_dict(scene)
-    load = time.perf_counter() - start
+    return mi.load_dict(scene)
 
-    def render():
-        t = time.perf_counter()
-        img = mi.render(s, seed=1)
-        dr.eval(img)
-        dr.sync_thread()
-        return time.perf_counter() - t
-    first = render()
-    steady = sorted(render() for _ in range(3))[1]
+
+def render_time(mi, scene):
+    import time
+
+    import drjit as dr
+    t = time.perf_counter()
+    img = mi.render(scene, seed=1)
+    dr.eval(img)
+    dr.sync_thread()
+    return time.perf_counter() - t
+
+
+def child(n, light, files, spp, res):
+    """Run in the fresh process: build, load, render, measure."""
+    import resource
+    import time
+    mi = start_mitsuba()
+    start = time.perf_counter()
+    s = build(mi, n, light, files, spp, res)
+    load = time.perf_counter() - start
+    first = render_time(mi, s)
+    steady = sorted(render_time(mi, s) for _ in range(3))[1]
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return {"n": n, "light": light, "files": files, "load_s": load, "first_s": first, "steady_s": steady,
             "rss_mb": rss}
@@ -91,7 +115,8 @@ def child(n, light, files, spp, res):
 def table(rows):
     """Markdown tables (one per kind) of render-time ratios against the built-ins of the same N."""
     lines = []
-    kinds = {"point": ("point", ["photometric_point"]), "array": ("point", ["photometric_array", "photometric_array_uniform"]),
+    kinds = {"point": ("point", ["photometric_point"]),
+             "array": ("point", ["photometric_array", "photometric_array_uniform"]),
              "area": ("area", ["photometric_area"]),
              "panels": ("area", ["photometric_panels", "photometric_panels_uniform"])}
     for kind, (builtin, lights) in kinds.items():
@@ -99,21 +124,22 @@ def table(rows):
         ns = sorted({r["n"] for r in section if r["light"] in lights})
         if not ns:
             continue
-        lines += [f"| {kind}: N | light, files | load (s) | first render ÷ built-in | steady ÷ built-in | "
-                  "resident MB (built-in) |", "|---|---|---|---|---|---|"]
+        lines += [f"| {kind}: N | light, files | runs | load (s) | first render ÷ built-in | steady ÷ built-in | "
+                  "resident MB (built-in) |", "|---|---|---|---|---|---|---|"]
+
+        def line(r, b, label):
+            return (f"| {r['n']} | {label} | {r.get('rounds', 1)} | {r['load_s']:.2f} | {r['first_s'] / b['first_s']:.2f}× | "
+                    f"{r['steady_s'] / b['steady_s']:.2f}× | {r['rss_mb']:.0f} ({b['rss_mb']:.0f}) |")
         for n in ns:
             base = [r for r in section if r["n"] == n and r["light"] == builtin]
             if not base:
                 continue
             b = base[0]
             if len(base) > 1:
-                c = base[1]
-                lines.append(f"| {n} | {builtin} (control), 1 | {c['load_s']:.2f} | {c['first_s'] / b['first_s']:.2f}× | "
-                             f"{c['steady_s'] / b['steady_s']:.2f}× | {c['rss_mb']:.0f} ({b['rss_mb']:.0f}) |")
+                lines.append(line(base[1], b, f"{builtin} (control), 1"))
             for r in section:
                 if r["n"] == n and r["light"] in lights:
-                    lines.append(f"| {n} | {r['light']}, {r['files']} | {r['load_s']:.2f} | {r['first_s'] / b['first_s']:.2f}× | "
-                                 f"{r['steady_s'] / b['steady_s']:.2f}× | {r['rss_mb']:.0f} ({b['rss_mb']:.0f}) |")
+                    lines.append(line(r, b, f"{r['light']}, {r['files']}"))
         lines.append("")
     return "\n".join(lines)
 
@@ -125,6 +151,8 @@ def main():
     ap.add_argument("--spp", type=int, default=128)
     ap.add_argument("--res", type=int, default=256)
     ap.add_argument("--out", default="out/bench_scale")
+    ap.add_argument("--rounds", type=int, default=1,
+                    help="run every configuration of an N this many times in turn (fresh processes); medians")
     ap.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
     ap.add_argument("--table", metavar="JSON", nargs="+", help="print the tables of earlier runs and exit")
     args = ap.parse_args()
@@ -142,22 +170,27 @@ def main():
     env = dict(os.environ, PHOTOMETRY_CACHE="0")
     rows = []
     for kind in args.kinds:
-        configs = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
-                   "array": [("point", 1), ("point", 1), ("photometric_array", 1), ("photometric_array", 4),
-                             ("photometric_array_uniform", 1)],
-                   "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)],
-                   "panels": [("area", 1), ("area", 1), ("photometric_panels", 1), ("photometric_panels", 4),
-                              ("photometric_panels_uniform", 1)]}[kind]
+        configs = CONFIGS[kind]
         for n in args.n:
-            for light, files in configs:
-                run = subprocess.run([sys.executable, __file__, "--child", str(n), light, str(files), str(args.spp),
-                                      str(args.res)], capture_output=True, text=True, env=env, timeout=1800)
-                if run.returncode != 0:
-                    raise SystemExit(run.stderr[-2000:])
-                rows.append(dict(json.loads(run.stdout.strip().splitlines()[-1]), kind=kind))
-                r = rows[-1]
-                print(f"{kind:5s} N={n:4d} {light:18s} files={files}: load {r['load_s']:6.2f} s, first "
-                      f"{r['first_s']:6.2f} s, steady {r['steady_s']:6.3f} s, {r['rss_mb']:7.1f} MB", flush=True)
+            runs = [[] for _ in configs]
+            for _ in range(args.rounds):
+                for (light, files), done in zip(configs, runs):
+                    run = subprocess.run([sys.executable, __file__, "--child", str(n), light, str(files),
+                                          str(args.spp), str(args.res)], capture_output=True, text=True, env=env,
+                                         timeout=1800)
+                    if run.returncode != 0:
+                        raise SystemExit(run.stderr[-2000:])
+                    done.append(json.loads(run.stdout.strip().splitlines()[-1]))
+                    r = done[-1]
+                    print(f"{kind:5s} N={n:4d} {light:18s} files={files}: load {r['load_s']:6.2f} s, first "
+                          f"{r['first_s']:6.2f} s, steady {r['steady_s']:6.3f} s, {r['rss_mb']:7.1f} MB", flush=True)
+            for done in runs:
+                row = dict(done[0], kind=kind, rounds=args.rounds)
+                for key in ("load_s", "first_s", "steady_s", "rss_mb"):
+                    row[key] = float(np.median([r[key] for r in done]))
+                    if args.rounds > 1:
+                        row[key.replace("_s", "") + "_all"] = [r[key] for r in done]
+                rows.append(row)
     os.makedirs(os.path.dirname(os.path.abspath(args.out)) or ".", exist_ok=True)
     with open(args.out + ".json", "w") as f:
         json.dump(rows, f, indent=1)
