@@ -11,8 +11,11 @@ from .common import LUMA  # noqa: E402  (one definition of the luminance weights
 BLOCK = 8
 # The lighting-design scenes (48 and 20 luminaires) are checked by their illuminance, which is
 # deterministic (tests/test_design.py), not by images: under Mitsuba's uniform choice among so
-# many lights their Lambertian versions stay 1.7-2.6 % noisy in the mean even at 4096 spp.
-DESIGN_SCENES = ("office_lambert.xml", "office_photometric.xml", "street_lambert.xml", "street_photometric.xml")
+# many lights their Lambertian versions stay 1.7-2.6 % noisy in the mean even at 4096 spp. The
+# office as panel meshes is checked by its work-plane lux against the point office
+# (tests/test_panels.py).
+DESIGN_SCENES = ("office_lambert.xml", "office_photometric.xml", "office_panels.xml", "street_lambert.xml",
+                 "street_photometric.xml")
 
 
 def luminance(img):
