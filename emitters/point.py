@@ -126,11 +126,12 @@ def define(mi, dr):
             si = dr.zeros(mi.SurfaceInteraction3f)
             si.wavelengths = it.wavelengths
             value = self._spectrum(si, active) * self._candela(local) * inv_dist * inv_dist
-            n = mi.Vector3f(it.n)
-            cos_given = dr.dot(n, ds.d)
-            cos_own = dr.dot(n, w)
-            ratio = dr.select(dr.abs(cos_given) > 1e-6, cos_own / cos_given, 1.0)
-            return dr.select(active & (dist2 > 0), value * ratio, 0.0)
+            if dr.grad_enabled(self.position, *self.rows):     # (1 in value: only its derivative counts)
+                n = mi.Vector3f(it.n)
+                cos_given = dr.dot(n, ds.d)
+                cos_own = dr.dot(n, w)
+                value *= dr.select(dr.abs(cos_given) > 1e-6, cos_own / cos_given, 1.0)
+            return dr.select(active & (dist2 > 0), value, 0.0)
 
         def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
             si = dr.zeros(mi.SurfaceInteraction3f)

@@ -1,6 +1,8 @@
 """One luminaire: render time of ``photometric_point`` against Mitsuba's ``point`` on three scenes,
-with a ``point``/``point`` control and Mitsuba's textured ``spot`` (monochrome and RGB texture) for
-scale, interleaved runs in one process; prints and writes the median ratios.
+with a ``point``/``point`` control and Mitsuba's textured ``spot`` (monochrome and RGB texture,
+``--texture`` texels a side: 64 by default; the photometric luminaire reads an octahedral table of
+362² (troffer) or 1442² (the roadway file) texels) for scale, interleaved runs in one process;
+prints and writes the median ratios.
 
     python scripts/bench_one.py [--spp 64] [--runs 9] [--res 320] [--out docs/bench_one.json]
 
@@ -82,6 +84,8 @@ def main():
     ap.add_argument("--runs", type=int, default=9)
     ap.add_argument("--res", type=int, default=320)
     ap.add_argument("--scenes", nargs="+", default=["point", "grazing", "office"])
+    ap.add_argument("--texture", type=int, default=64,
+                    help="the spot's texture size (the luminaire's own octahedral table: 362 troffer, 1442 roadway)")
     ap.add_argument("--out", default="out/bench_one.json")
     args = ap.parse_args()
     import drjit as dr
@@ -93,7 +97,8 @@ def main():
     tmp = tempfile.mkdtemp()
     textures = {}
     for key, channels in (("mono", 1), ("rgb", 3)):
-        yy, xx = np.mgrid[0:64, 0:64] / 63.0
+        size = args.texture
+        yy, xx = np.mgrid[0:size, 0:size] / (size - 1.0)
         value = np.stack([0.5 + 0.5 * np.cos(6 * xx) * np.cos(5 * yy)] * channels, axis=-1).astype(np.float32)
         textures[key] = os.path.join(tmp, f"{key}.exr")
         mi.Bitmap(value).write(textures[key])
