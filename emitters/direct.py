@@ -204,12 +204,16 @@ def define(mi, dr):
             count = em.walk_count()
             active = mi.Bool(active)
 
-            def body(i, total):
+            def body(i, total, *counts):
                 src, radiance = em.walk_panel(i, self.settings)
                 leaves = PlanarLeaves(src, si, self.settings["leaf"], radiance)
-                return i + 1, total + self._walk(scene, si, brdf, leaves, leaves.go & active)
-            _, total = dr.while_loop(state=(mi.UInt32(0), dr.zeros(mi.Spectrum, dr.width(si.p))),
-                                     cond=lambda i, total: i < count, body=body, label="panels")
+                total = total + self._walk(scene, si, brdf, leaves, leaves.go & active)
+                # the walk's counters are the loop's own: carried out of it, not read inside
+                return (i + 1, total) + tuple(c + w for c, w in zip(counts, self._stats.pop()))
+            zero = mi.UInt32(0)
+            _, total, *counts = dr.while_loop(state=(mi.UInt32(0), dr.zeros(mi.Spectrum, dr.width(si.p)), zero, zero,
+                                                     zero), cond=lambda i, *_: i < count, body=body, label="panels")
+            self._stats.append(tuple(counts))
             return total
 
         def _source(self, geo):

@@ -85,6 +85,23 @@ def test_panels_are_one_emitter_and_the_same_light_as_separate_rectangles(filena
     np.testing.assert_allclose(b, a, rtol=1e-4, atol=1e-4 * a.max())
 
 
+def test_photometric_direct_counts_the_panels_work_as_the_rectangles():
+    """illuminance(stats=True): the shadow rays, leaves and refinements over a panel mesh (walked in
+    one symbolic loop, its counters carried out of it) are the separate rectangles' own."""
+    from emitters.illuminance import receivers
+    points = np.array([[0.0, 0.0, 0.0], [-1.5, 0.0, 1.0], [2.0, -0.5, 1.9], [-2.4, 0.4, 0.2]])
+    integrator = mi.load_dict({"type": "photometric_direct"})
+    out = []
+    for lights in (panels(), rectangles()):
+        value, counts = integrator.illuminance(scene(lights), receivers(mi, dr, points, (0, 0, 1)), stats=True)
+        out.append((np.array(value), {k: np.array(c) for k, c in counts.items()}))
+    (a, ca), (b, cb) = out
+    np.testing.assert_allclose(a, b, rtol=1e-4, atol=1e-4 * b.max())
+    assert ca["rays"].sum() > 0 and ca["leaves"].sum() > 0
+    for key in ("rays", "leaves", "refined"):
+        np.testing.assert_array_equal(ca[key], cb[key])
+
+
 @pytest.mark.parametrize("filename", [None, WALL], ids=["Lambertian", "wall-washer"])
 @pytest.mark.parametrize("options", [{}, {"selection": "uniform"}], ids=["tree", "uniform"])
 def test_selection_is_unbiased_with_mis_and_the_tree_beats_separate_emitters(options, filename):
