@@ -5,11 +5,20 @@
 #      nothing is installed when one is found, else Debian/Ubuntu's libllvm19 through apt
 #      (with sudo when not root).
 #
-#   ./setup.sh          # with the plots extra (the figure scripts)
-#   ./setup.sh test     # with the test extra (pytest, hypothesis, matplotlib, FLIP)
+#   ./setup.sh            # with the plots extra (the figure scripts)
+#   ./setup.sh test       # with the test extra (pytest, pytest-timeout, hypothesis, matplotlib, FLIP)
+#   ./setup.sh test --yes # install libllvm19 without asking (CI; no one at the keyboard)
 set -euo pipefail
 cd "$(dirname "$0")"
-extra="${1:-plots}"
+extra=plots
+yes=""
+for arg in "$@"; do
+    case "$arg" in
+        --yes|-y) yes=1 ;;
+        -*) echo "setup: unknown option $arg (use: ./setup.sh [plots|test] [--yes])" >&2; exit 2 ;;
+        *) extra="$arg" ;;
+    esac
+done
 py="${PYTHON:-python3}"
 
 echo "setup: installing mitsuba-photometric[$extra] into $("$py" -c 'import sys; print(sys.prefix)')"
@@ -38,6 +47,18 @@ if ! pkg=$(pick); then
     echo "setup: apt-get update"
     $sudo apt-get update -qq
     pkg=$(pick) || { echo "setup: apt offers no libllvm16..19: install LLVM >= 16 by hand" >&2; exit 1; }
+fi
+echo "setup: will run: ${sudo:+sudo }apt-get install -y $pkg (Dr.Jit's LLVM backend, about 30 MB)"
+if [ -z "$yes" ]; then
+    if [ ! -t 0 ]; then
+        echo "setup: not installing $pkg without asking: run ./setup.sh $extra --yes, or install it yourself" >&2
+        exit 1
+    fi
+    read -r -p "setup: install $pkg now? [y/N] " answer
+    case "$answer" in
+        [yY]|[yY][eE][sS]) ;;
+        *) echo "setup: nothing installed; install $pkg (or another LLVM >= 16) and run ./setup.sh again" >&2; exit 1 ;;
+    esac
 fi
 echo "setup: apt-get install $pkg"
 $sudo apt-get install -y -qq "$pkg" >/dev/null 2> >(grep -v '^debconf: delaying' >&2)

@@ -63,7 +63,14 @@ def define(mi, dr):
         return type(texture).__name__, texture.class_name(), tuple(sorted(values))
 
     def concat(values):
-        return values[0] if len(values) == 1 else dr.concat(values)
+        """One array of the members' values: differentiable (dr.concat) where one carries a
+        gradient, else copied through the host, as dr.concat of N arrays compiles a kernel of N
+        scatters (11 s for 64 members, minutes for 256)."""
+        if len(values) == 1:
+            return values[0]
+        if any(dr.grad_enabled(v) for v in values):
+            return dr.concat(values)
+        return type(values[0])(np.concatenate([np.array(v, dtype=np.float32).ravel() for v in values]))
 
     class PhotometricArray(mi.Emitter):
         def __init__(self, props):
@@ -209,6 +216,21 @@ def define(mi, dr):
 
         def walk_members(self):
             return list(self.members)
+
+        def walk_count(self):
+            return len(self.members)
+
+        def walk_differentiable(self):
+            """Whether a member's pose, scale or colour carries a gradient (then photometric_direct
+            walks the members one by one, each differentiable through its own parameters)."""
+            return dr.grad_enabled(self.position, *self.rows, self.factor) or any(
+                dr.grad_enabled(v) for em in self.members for v in _texture_values(em.intensity))
+
+        def walk_member(self, it, index, active=True):
+            """Member ``index``'s position, unit direction to it from ``it``, squared distance and
+            the illuminance-giving Y·I/d² it sends there (one lookup for every member)."""
+            self._prepare()
+            return self._emission(it, index, None, active)
 
         # -- selection -------------------------------------------------------------------
         def _weight(self, it, index, active):
@@ -368,6 +390,9 @@ def define(mi, dr):
 
         def to_string(self):
             return f"PhotometricArray[members={len(self.members)}, kinds={len(self.kinds)}, selection={self.selection}]"
+
+    def _texture_values(texture):
+        return [v for _, v in mi.traverse(texture).items() if dr.is_array_v(v)]
 
     def _select(mask, a, b):
         # RGB variants' wavelengths are an empty Color0f, which select does not take

@@ -46,6 +46,7 @@ import photometry
 
 
 PLUGIN = "photometric_direct"
+GATHER_POINTS = 8           # from this many separate point luminaires on, they are walked in one loop
 
 
 def define(mi, dr):
@@ -57,6 +58,10 @@ def define(mi, dr):
         if settings["max_depth"] + 2 * settings["occlusion_depth"] > 31:
             raise photometry.PhotometryError(f"{PLUGIN}: parameters 'subdivision_depth' + 2 'occlusion_depth' must "
                                              "not exceed 31 (one bit a level)")
+
+    def point_differentiable(em):
+        return dr.grad_enabled(em.position, *em.rows, em.scale) or any(
+            dr.grad_enabled(v) for _, v in mi.traverse(em.intensity).items() if dr.is_array_v(v))
 
     class PlanarLeaves:
         """The leaves of a rectangle or disk seen from receivers ``si``."""
@@ -194,9 +199,36 @@ def define(mi, dr):
             return dr.select(visible, brdf(w, facing) * em.eval_direction(si, ds, visible) * cos, 0.0)
 
         def _array(self, scene, em, si, brdf, active):
-            """Every member of a luminaire array, as separate luminaires."""
-            return sum((self._point(scene, m, si, brdf, active) for m in em.walk_members()),
-                       dr.zeros(mi.Spectrum, dr.width(si.p)))
+            """Every member of a luminaire array: one after the other in a symbolic loop over
+            the array's data (one walk in the code, whatever the count), or, where a member's
+            parameters carry a gradient, as separate luminaires."""
+            if em.walk_differentiable():
+                return self._points(scene, em.walk_members(), si, brdf, active)
+            count = em.walk_count()
+
+            def body(i, total):
+                p, w, dist2, value = em.walk_member(si, i, active)
+                cos = dr.dot(si.n, w)
+                facing = active & (cos > 0) & (dist2 > 0)
+                visible = facing & ~scene.ray_test(si.spawn_ray_to(p), facing)
+                return i + 1, total + dr.select(visible, brdf(w, facing) * value * cos, 0.0)
+            _, total = dr.while_loop(state=(mi.UInt32(0), dr.zeros(mi.Spectrum, dr.width(si.p))),
+                                     cond=lambda i, _: i < count, body=body, label="array")
+            return total
+
+        def _points(self, scene, ems, si, brdf, active):
+            """Separate point luminaires: each traced on its own when few or differentiable,
+            else gathered into one uniform ``photometric_array`` for this call and walked as its
+            members in one loop (a render's code then stays the size of one luminaire's,
+            where 256 traced walks took LLVM minutes to compile)."""
+            total = dr.zeros(mi.Spectrum, dr.width(si.p))
+            if len(ems) < GATHER_POINTS or any(point_differentiable(em) for em in ems):
+                for em in ems:
+                    total += self._point(scene, em, si, brdf, active)
+                return total
+            gathered = mi.load_dict(dict({"type": "photometric_array", "selection": "uniform"},
+                                         **{f"m{i:05d}": em for i, em in enumerate(ems)}))
+            return self._array(scene, gathered, si, brdf, active)
 
         def _panels(self, scene, em, si, brdf, active):
             """Every panel of a ``photometric_panels`` mesh, one after the other in a symbolic loop
@@ -351,14 +383,21 @@ def define(mi, dr):
             when a sampler is given, else they are left out."""
             result = dr.zeros(mi.Spectrum, dr.width(si.p))
             self._stats = []
-            walks = {"point": self._point, "planar": self._area, "tube": self._tube, "array": self._array,
-                     "panels": self._panels}
-            for em in scene.emitters():
+            walks = {"planar": self._area, "tube": self._tube, "array": self._array, "panels": self._panels}
+            points = []
+            # In the order of the emitters' ids, not the order a parallel load happened to
+            # finish them in: the walks are traced one after the other, so the same scene loaded
+            # again gives the same kernel (a cache hit) instead of a fresh compilation.
+            for em in sorted(scene.emitters(), key=lambda e: e.id()):
                 kind = getattr(em, "walk_kind", None)         # this project's luminaires
-                if kind in walks:
+                if kind == "point":
+                    points.append(em)
+                elif kind in walks:
                     result += walks[kind](scene, em, si, brdf, active)
                 elif sampler is not None:
                     result += self._other(scene, em, si, brdf, sampler, active)
+            if points:
+                result += self._points(scene, points, si, brdf, active)
             return result
 
         def sample(self, scene, sampler, ray, medium=None, active=True):

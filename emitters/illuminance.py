@@ -94,13 +94,19 @@ def lux(mi, dr, scene, integrator, si, spectral_samples=16, active=True):
         if mi.is_monochromatic:
             return value[0]
         return value[0] * float(LUMA[0]) + value[1] * float(LUMA[1]) + value[2] * float(LUMA[2])
+    # The K wavelength sets are K lanes of each receiver, not K traced calls: one call traces
+    # every luminaire once, where K calls traced (and differentiated) the whole scene K times
+    # into one kernel (16 x 48 luminaires took LLVM 25 min and 20 GB to compile).
     from .common import spectral_tools
     shifted = spectral_tools(mi, dr)
-    total = mi.Float(0.0)
-    for k in range(spectral_samples):
-        si.wavelengths, weight = mi.sample_rgb_spectrum(shifted(mi.Float((k + 0.5) / spectral_samples)))
-        total += mi.spectrum_to_xyz(integrator.illuminance(scene, si, active) * weight, si.wavelengths)[1]
-    return total / spectral_samples
+    k = spectral_samples
+    n = dr.width(si.p)
+    index = dr.arange(mi.UInt32, n * k)
+    wide = dr.gather(type(si), si, index // k)
+    wide.wavelengths, weight = mi.sample_rgb_spectrum(shifted((mi.Float(index % k) + 0.5) / k))
+    wide_active = active if isinstance(active, bool) else dr.gather(mi.Bool, active, index // k)
+    y = mi.spectrum_to_xyz(integrator.illuminance(scene, wide, wide_active) * weight, wide.wavelengths)[1]
+    return dr.block_sum(y, k) / k
 
 
 def compute(mi, dr, scene, integrator, points, normal):

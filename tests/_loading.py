@@ -10,6 +10,7 @@ Prints one JSON line: the emitter counts, the largest relative image differences
 number of fits per file."""
 
 import argparse
+import gc
 import json
 import os
 import sys
@@ -132,15 +133,21 @@ def main(argv=None):
     for fmt in (args.first, "xml" if args.first == "dict" else "dict"):
         scene = load(mi, spec, fmt, parallel=True)               # the first one is cold
         img = np.array(mi.render(scene, seed=3))
-        serial = np.array(mi.render(load(mi, spec, fmt, parallel=False), seed=3))
         out["emitters"].append(len({id(e) for e in scene.emitters()}))
-        out["diff_parallel"].append(relative_difference(img, serial))
         if args.kinds == "array":
             # The formats' rotations differ by float rounding (1e-8), which moves an importance
             # sampler's choices in a few samples: compare them on the deterministic integrator.
-            img = np.array(mi.render(scene, integrator=mi.load_dict({"type": "photometric_direct"}), seed=3))
-        images.append(img)
+            images.append(np.array(mi.render(scene, integrator=mi.load_dict({"type": "photometric_direct"}), seed=3)))
+        else:
+            images.append(img)
+        # Dr.Jit traces every live emitter into every render: the serial scene is rendered
+        # once the parallel one is gone, so that each render holds one scene's luminaires
+        # (and all four renders share one kernel).
         del scene
+        gc.collect()
+        serial = np.array(mi.render(load(mi, spec, fmt, parallel=False), seed=3))
+        gc.collect()
+        out["diff_parallel"].append(relative_difference(img, serial))
     out["diff_formats"] = relative_difference(images[0], images[1])
     out["mean"] = float(images[0].mean())
     for name, counter in (("fits", common.FIT_COUNT), ("cache_hits", common.CACHE_HITS)):

@@ -28,10 +28,31 @@ def office_files():
     return {"troffer": wall, "washer": wall}
 
 
-def office_problem(variant_files, z, n=22, m=14, clearance=0.3, **options):
+QUARTER = (-5.5, -0.5, -3.5, -0.5)
+
+
+def quarter_office():
+    """The office's quarter x < 0, y ≤ 0 (its room, desks and partitions, and the 15 luminaires
+    above it: 6 troffers, 3 wall-washers, 6 downlights), as an XML string with absolute luminaire
+    paths: all three files and the same lighting, at a quarter of the traced luminaires."""
+    import re
+    with open(OFFICE, encoding="utf-8") as f:
+        text = f.read()
+
+    def keep(m):
+        x, y = (float(v) for v in re.search(r'translate x="([-\d.]+)" y="([-\d.]+)"', m.group(0)).groups())
+        return m.group(0) if x < 0 and y <= 0 else ""
+    text = re.sub(r"[ ]*<emitter type=\"photometric_point\".*?</emitter>\n", keep, text, flags=re.S)
+    return text.replace('value="luminaires/', f'value="{os.path.join(SCENES, "luminaires")}/')
+
+
+def office_problem(variant_files, z, n=22, m=14, clearance=0.3, quarter=False, **options):
     from emitters import design, illuminance as lux
-    scene = mi.load_file(OFFICE, mode="kernel", **variant_files)
-    pts, _, _, _ = lux.grid_points(2, z, WORK_PLANE, n, m)
+    if quarter:
+        scene = mi.load_string(quarter_office(), mode="kernel", **variant_files)
+    else:
+        scene = mi.load_file(OFFICE, mode="kernel", **variant_files)
+    pts, _, _, _ = lux.grid_points(2, z, QUARTER if quarter else WORK_PLANE, n, m)
     pts = pts.reshape(-1, 3)[lux.clear_of_obstacles(mi, dr, scene, pts, 2, clearance)]
     return design.Problem(mi, dr, scene, pts, **options)
 
@@ -41,14 +62,16 @@ def test_objective_gradients_match_central_differences_in_the_office(variant):
     """d(objective)/d(dimming, two aims, two shifts) of each file's group, by Dr.Jit through
     photometric_direct (kernel mode: the kernel sum is C¹ in the direction), against central
     differences of the same objective (step 0.3 % of each range), with the uniformity and mean
-    penalties active. The receivers are above the 1.05 m partitions (z = 1.1 m): the gradient is
+    penalties active, on a quarter of the office (all three files; a quarter of the luminaires
+    traced, which keeps the gradient kernel's compilation short on a cold machine). The receivers are above the 1.05 m partitions (z = 1.1 m): the gradient is
     that of the lit field and does not include shadow edges sweeping over receivers, which a
     finite difference on the shadowed work plane would count."""
     import emitters
     mi.set_variant(variant)
     emitters.register()
-    problem = office_problem(office_files(), z=1.1, vary=("scale", "aim", "position"), group="file",
-                             start={"scale": 0.6, "aim": 5.0, "position": 0.1})
+    problem = office_problem(office_files(), z=1.1, n=11, m=7, quarter=True, vary=("scale", "aim", "position"),
+                             group="file", start={"scale": 0.6, "aim": 5.0, "position": 0.1})
+    assert len(problem.variables) == 15                            # 3 files x (dimming, 2 aims, 2 shifts)
     E, _, value, grad = problem.evaluate(problem.u0, gradient=True)
     mean = E.mean()
     assert E.min() / mean < problem.requirement.min_uniformity     # the uniformity penalty is active
@@ -82,13 +105,18 @@ def rgb_cli(rgb):
 
 
 def test_office_design_meets_en12464_with_less_flux_than_the_baseline(rgb_cli, tmp_path, capsys):
-    """48 luminaires of three files, every one dimmed to 0.5 (Ē 434 lx: not compliant). The
-    optimiser reaches Ē ≥ 500 lx and U₀ ≥ 0.6, checked by an independent ``photometric
-    illuminance`` run on the written scene at a grid twice as fine, with less total flux than the
-    compass search given as many illuminance evaluations; dimming stays within [0, 1]."""
+    """A quarter of the office (15 luminaires of three files, its desks and partitions), every
+    luminaire dimmed to 0.5. The optimiser reaches Ē ≥ 500 lx and U₀ ≥ 0.6,
+    checked by an independent ``photometric illuminance`` run on the written scene at a grid
+    twice as fine, with less total flux than the compass search given as many illuminance
+    evaluations; dimming stays within [0, 1]. (The whole office's 48 luminaires: the design
+    benchmark, scripts/bench_design.py.)"""
+    office = tmp_path / "office_photometric.xml"
+    office.write_text(quarter_office())
+    extent = f"--extent={','.join(map(str, QUARTER))}"
     out = tmp_path / "design"
-    status = rgb_cli.main(["design", OFFICE, "--plane", "z=0.8", f"--extent={','.join(map(str, WORK_PLANE))}",
-                           "--grid", "44x28", "--check-grid", "88x56", "--clearance", "0.3",
+    status = rgb_cli.main(["design", str(office), "--plane", "z=0.8", extent,
+                           "--grid", "20x12", "--check-grid", "40x24", "--clearance", "0.3",
                            "--target-mean", "500", "--min-uniformity", "0.6", "--start-dimming", "0.5",
                            "--iterations", "100", "--baseline", "-o", str(out)])
     assert status == 0, capsys.readouterr()
@@ -102,12 +130,12 @@ def test_office_design_meets_en12464_with_less_flux_than_the_baseline(rgb_cli, t
     with open(out / "parameters.csv") as f:
         rows = list(csv.DictReader(f))
     dims = np.array([float(r["dimming"]) for r in rows])
-    assert len(rows) == 48 and dims.min() >= 0.0 and dims.max() <= 1.0 + 1e-9
+    assert len(rows) == 15 and dims.min() >= 0.0 and dims.max() <= 1.0 + 1e-9
     assert abs(sum(float(r["flux_lm"]) for r in rows) - grad["flux_lm"]) <= 1e-3 * grad["flux_lm"]
     # the independent check: a fresh load of the written scene, a finer grid, the same clearance
     lux_csv = tmp_path / "check.csv"
     assert rgb_cli.main(["illuminance", str(out / "office_photometric_designed.xml"), "--plane", "z=0.8",
-                         f"--extent={','.join(map(str, WORK_PLANE))}", "--grid", "88x56", "--clearance", "0.3",
+                         extent, "--grid", "40x24", "--clearance", "0.3",
                          "-D", "mode=kernel", "-o", str(lux_csv)]) == 0
     e = read_lux(lux_csv)
     assert e.mean() >= 500.0 * (1 - 1e-3)
