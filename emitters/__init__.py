@@ -19,6 +19,25 @@ def filename_value(name):
     return value(mi, name)
 
 
+def write_png(path, image, exposure=None):
+    """An sRGB 8-bit preview of a rendered image (cd/m²): the 99th-percentile luminance at 0.9,
+    or ``exposure`` EV (2^EV × the radiance), as ``photometric render`` writes it."""
+    import os
+    import numpy as np
+    from .cli import write_preview
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    write_preview(path, np.asarray(image), exposure)
+
+
+def parameters(plugin):
+    """The parameter names of one of this project's plugins (``None`` for any other plugin)."""
+    from . import area, array, cylinder, direct, panels, point
+    for module in (area, array, cylinder, direct, panels, point):
+        if module.PLUGIN == plugin:
+            return module.PARAMETERS
+    return None
+
+
 def register():
     """Register every plugin for the current Mitsuba variant; returns the classes."""
     import mitsuba as mi

@@ -51,10 +51,12 @@ import photometry
 
 
 PLUGIN = "photometric_area"
+PARAMETERS = ("filename", "radiance", "intensity", "raw_intensity", "scale", "threshold_sr", "subdivision_depth", "split",
+              "point_ratio", "grazing_cos", "tilt_deg", "levels", "tolerance", "mode", "method", "resolution")          # what the docstring lists (the CLI suggests from these)
 
 
 def define(mi, dr):
-    from .common import (checked_at_first_use, color_norm, direction_sample, from_frame, load_emission,
+    from .common import (checked_scale, checked_at_first_use, color_norm, direction_sample, from_frame, load_emission,
                          luminaire_frame, offset_origin, opaque_rows, plugin_error, put_emission,
                          recheck_after_edit, reload_file, shares_luminaire, spectral_tools,
                          subdivision_settings, to_frame)
@@ -245,6 +247,7 @@ def define(mi, dr):
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            checked_scale(self, PLUGIN, keys)
             reload_file(self, PLUGIN, keys)
             if not keys or "parent" in keys:
                 recheck_after_edit(self)

@@ -37,6 +37,7 @@ cluster : integer, default 16
 import numpy as np
 
 PLUGIN = "photometric_array"
+PARAMETERS = ("selection", "cluster")          # what the docstring lists (the CLI suggests from these)
 
 
 def define(mi, dr):

@@ -12,6 +12,45 @@ class InputError(ValueError):
     """A command-line input that cannot be used: one line naming the file and the problem."""
 
 
+class Parser(argparse.ArgumentParser):
+    """argparse with this command's error form: one stderr line and exit status 2 (argparse's
+    own prints the usage above the error), and every default shown in --help."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", argparse.ArgumentDefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):
+        print(f"photometric: error: {self.prog}: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def number_type(kind, low=None, high=None, low_open=False):
+    """An argparse type: a finite ``kind`` within [low, high] (low excluded with ``low_open``)."""
+    def parse(text):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected {'an integer' if kind is int else 'a number'}, "
+                                             f"got {text!r}") from None
+        if value != value or value in (float("inf"), float("-inf")):
+            raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+        if low is not None and (value <= low if low_open else value < low):
+            raise argparse.ArgumentTypeError(f"must be {'>' if low_open else '≥'} {low:g}, got {text}")
+        if high is not None and value > high:
+            raise argparse.ArgumentTypeError(f"must be ≤ {high:g}, got {text}")
+        return value
+    parse.__name__ = kind.__name__
+    return parse
+
+
+POSITIVE_INT = number_type(int, 1)
+COUNT = number_type(int, 0)
+POSITIVE = number_type(float, 0.0, low_open=True)
+NON_NEGATIVE = number_type(float, 0.0)
+FRACTION = number_type(float, 0.0, 1.0)
+
+
 def input_file(path, kind):
     """Refuse, with one clear line, a path that is missing, a directory, unreadable or empty
     before any reader sees it; ``kind`` names what was expected ("IES or EULUMDAT file")."""
@@ -62,10 +101,17 @@ def _info(args):
         print(json.dumps(info, indent=2))
         return 0
     opening = info["luminous_opening"]
-    rated = "absolute photometry" if info["lumens_rated"] is None else f"{info['lumens_rated']:g} lm rated"
+    if info["lumens_rated"] is None:
+        rated = "absolute photometry (no lamp lumens)"
+    else:
+        rated = f"lamps {info['lumens_rated']:g} lm rated, LOR {100 * info['light_output_ratio']:.1f} % (zonal / lamps"
+        if info.get("light_output_ratio_stated") is not None:
+            rated += f"; the file states {100 * info['light_output_ratio_stated']:.1f} %"
+        rated += ")"
     print(f"{info['path']}\n  {info['format'].upper()} {info['version']}, type {info['photometric_type']}, "
           f"symmetry {info['symmetry']}, {info['n_vertical']} vertical x {info['n_horizontal']} horizontal angles")
-    print(f"  flux {info['lumens_integrated']:.1f} lm (zonal), {rated}, multiplier {info['multiplier']:g}")
+    print(f"  luminaire flux {info['lumens_integrated']:.1f} lm (zonal, from the candela table), {rated}, "
+          f"multiplier {info['multiplier']:g}")
     print(f"  peak {info['max_candela']:.1f} cd, beam {info['beam_angle_deg']:.1f} deg, field {info['field_angle_deg']:.1f} deg")
     print(f"  luminous opening {opening['shape']} {opening['width_m']:g} x {opening['length_m']:g} x {opening['height_m']:g} m")
     if info["symmetry_detected"] != info["symmetry"]:
@@ -85,10 +131,16 @@ def _info(args):
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(prog="photometric", description="Photometric luminaires for Mitsuba 3.")
+    parser = Parser(prog="photometric", description="Photometric luminaires for Mitsuba 3.",
+                    epilog="examples:\n  photometric info scenes/luminaires/troffer.ies --solid\n"
+                           "  photometric render scenes/point_photometric.xml -o out/point.exr --falsecolor\n"
+                           "  photometric illuminance scenes/office_photometric.xml --plane z=0.8 "
+                           "--extent=-5.5,5.5,-3.5,3.5 --grid 44x28 -o out/lux.csv --png out/lux.png\n"
+                           "Bad input: exit status 2 and one line naming the file and the problem.",
+                    formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("info", help="summarise an IES or EULUMDAT file")
-    p.add_argument("file")
+    p.add_argument("file", help="IES LM-63 (1986-2019) or EULUMDAT file")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.add_argument("--tilt-deg", type=float, default=0.0, help="lamp tilt for TILT tables (degrees)")
     p.add_argument("--solid", action="store_true",
@@ -135,7 +187,8 @@ def _falsecolor(mi, args, scene, image, path):
     else:
         values = falsecolor.luminance(image)
     falsecolor.write_png(path, values, args.quantity, tuple(args.range) if args.range else None, args.log,
-                         title=f"{os.path.basename(args.scene)}: {args.quantity}")
+                         title=f"{os.path.basename(args.scene)}: {args.quantity}",
+                         lights=falsecolor.luminaire_pixels(mi, scene))
     print(f"false colour ({args.quantity}{', log' if args.log else ''}) -> {path}")
 
 
@@ -152,7 +205,7 @@ def write_preview(path, image, exposure=None, scale=None):
     """An sRGB 8-bit PNG of a linear image."""
     import mitsuba as mi
     k = exposure_scale(image, exposure) if scale is None else scale
-    mi.util.write_bitmap(path, np.ascontiguousarray(np.asarray(image)[..., :3] * k, dtype=np.float32))
+    mi.util.write_bitmap(path, np.ascontiguousarray(np.asarray(image)[..., :3] * k, dtype=np.float32), write_async=False)
 
 
 class SceneError(RuntimeError):
@@ -160,18 +213,40 @@ class SceneError(RuntimeError):
 
 
 def _first_line(e):
-    text = str(e).strip().splitlines()
-    useful = [t for t in text if "PhotometryError" in t or "not found" in t or "rror" in t]
-    return (useful[-1] if useful else (text[-1] if text else type(e).__name__)).strip()
+    """The one line of a Mitsuba load error that says what is wrong: where (line and column)
+    and, for a misspelt parameter, which one, of which plugin, and what it probably meant."""
+    import re
+    text = str(e).strip()
+    where = re.search(r"\(line (\d+), col (\d+)\)", text)
+    at = f"line {where.group(1)}, col {where.group(2)}: " if where else ""
+    unknown = re.search(r'unreferenced propert(?:y|ies) in (\w+) plugin of type "([^"]+)"', text)
+    if unknown:
+        import difflib
+        from . import parameters
+        plugin = unknown.group(2)
+        known = parameters(plugin) or ()
+        names = re.findall(r'^\s*- \w+ "([^"]+)"', text, re.M)
+        parts = []
+        for name in names:
+            close = difflib.get_close_matches(name, known, n=1, cutoff=0.6)
+            parts.append(f"'{name}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
+        kind = "parameter" if len(parts) == 1 else "parameters"
+        return f"{at}{plugin}: unknown {kind} {', '.join(parts) or '(unnamed)'}"
+    lines = text.splitlines()
+    useful = [t for t in lines if "PhotometryError" in t or "not found" in t or "rror" in t]
+    line = (useful[-1] if useful else (lines[-1] if lines else type(e).__name__)).strip()
+    line = re.sub(r"^(?:\w+\.)*\w*(?:Error|Exception): ", "", line)       # the class name is no news
+    line = re.sub(r"^\[[\w.]+:\d+\] ", "", line)                        # nor Mitsuba's source position
+    return at + line if at and at not in line else line
 
 
 def _render_parser(sub):
     p = sub.add_parser("render", help="render a Mitsuba scene with this project's plugins")
-    p.add_argument("scene")
-    p.add_argument("-o", "--output", help="output EXR (a PNG preview is written beside it)")
-    p.add_argument("--spp", type=int, default=64)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--variant", default="llvm_ad_rgb")
+    p.add_argument("scene", help="Mitsuba scene XML file")
+    p.add_argument("-o", "--output", help="output EXR (a PNG preview is written beside it; default: SCENE.exr here)")
+    p.add_argument("--spp", type=POSITIVE_INT, default=64, help="samples per pixel")
+    p.add_argument("--seed", type=COUNT, default=0, help="sampler seed")
+    p.add_argument("--variant", default="llvm_ad_rgb", help="Mitsuba variant (llvm_ad_spectral, cuda_ad_rgb, ...)")
     p.add_argument("--exposure", type=float, default=None, help="preview exposure in EV (default: auto)")
     p.add_argument("-D", dest="define", action="append", metavar="KEY=VALUE", help="scene parameter")
     p.add_argument("--falsecolor", action="store_true",
@@ -194,25 +269,28 @@ def _compare(args):
     for name, value in values.items():
         print(f"{name}: {value:.6g}")
     if args.heatmap:
-        heatmap(a, b, args.heatmap)
+        import os
+        heatmap(a, b, args.heatmap, names=(os.path.basename(args.a), os.path.basename(args.b)))
         print(f"heatmap -> {args.heatmap}")
     if args.max is not None:
         value = values[args.metric]
         worse = value < args.max if args.metric == "psnr" else value > args.max
         if worse:
-            print(f"{args.metric} {value:.6g} is past --max {args.max:g}", file=sys.stderr)
+            bound = "below the lower bound" if args.metric == "psnr" else "above the limit"
+            print(f"{args.metric} {value:.6g} is {bound} --max {args.max:g}", file=sys.stderr)
             return 1
     return 0
 
 
 def _compare_parser(sub):
-    p = sub.add_parser("compare", help="compare two images (EXR): relative MSE, PSNR, FLIP, heatmap")
-    p.add_argument("a")
+    p = sub.add_parser("compare", help="compare two images (EXR, PNG, ...): relative MSE, PSNR, FLIP, heatmap")
+    p.add_argument("a", help="the image under test")
     p.add_argument("b", help="the reference")
     p.add_argument("--metric", choices=["relmse", "psnr", "flip"], default="relmse", help="metric tested by --max")
     p.add_argument("--flip", action="store_true", help="also print the mean HDR-FLIP")
     p.add_argument("--heatmap", help="write a difference heatmap PNG with a colour bar")
-    p.add_argument("--max", type=float, help="exit 1 when the metric is worse than this (psnr: lower)")
+    p.add_argument("--max", type=float, help="exit 1 when the metric is worse than this: above it for relmse "
+                                             "and flip, below it for psnr (a lower bound there)")
     p.set_defaults(run=_compare)
 
 
@@ -242,11 +320,11 @@ def _plot(args):
 
 def _plot_parser(sub):
     p = sub.add_parser("plot", help="plot a luminaire file: polar curves, photometric solid, isolux map")
-    p.add_argument("file")
+    p.add_argument("file", help="IES LM-63 or EULUMDAT file")
     p.add_argument("--polar", help="PNG of the C0-C180 and C90-C270 candela curves")
     p.add_argument("--solid", help="PNG of the reconstructed photometric solid as a 3-D surface")
     p.add_argument("--isolux", help="PNG of the isolux map of a floor under the luminaire (aimed down)")
-    p.add_argument("--height", type=float, default=3.0, help="mounting height above the floor for --isolux (m)")
+    p.add_argument("--height", type=POSITIVE, default=3.0, help="mounting height above the floor for --isolux (m)")
     p.set_defaults(run=_plot)
 
 
@@ -290,6 +368,7 @@ def _illuminance(args):
     if args.png:
         names = "xyz"
         lux.isolux_png(args.png, a, b, values, labels=(f"{names[others[0]]} (m)", f"{names[others[1]]} (m)"),
+                       excluded=f"within {args.clearance:g} m of an obstacle" if args.clearance > 0 else None,
                        title=f"{os.path.basename(args.scene)}: illuminance on {args.plane}")
         print(f"isolux map -> {args.png}")
     return 0
@@ -297,19 +376,21 @@ def _illuminance(args):
 
 def _illuminance_parser(sub):
     p = sub.add_parser("illuminance", help="illuminance (lux) of a scene's photometric emitters on a grid")
-    p.add_argument("scene")
+    p.add_argument("scene", help="Mitsuba scene XML file")
     p.add_argument("--plane", default="z=0", help="measurement plane AXIS=OFFSET (default z=0)")
     p.add_argument("--extent", default="-1,1,-1,1", help="A0,A1,B0,B1: the grid's range on the plane's two axes (m)")
     p.add_argument("--grid", default="41x41", help="NxM points")
     p.add_argument("--normal", help="receiver normal (default: the plane's +axis)")
     p.add_argument("-o", "--output", default="lux.csv", help="CSV of x, y, z, lux")
     p.add_argument("--png", help="false-colour isolux map with a legend")
-    p.add_argument("--clearance", type=float, default=0.0,
+    p.add_argument("--clearance", type=NON_NEGATIVE, default=0.0,
                    help="leave out points within this distance (m) of an obstacle along the plane "
                         "(furniture, partitions): their lux is written as nan and not counted")
-    p.add_argument("--threshold-sr", type=float, default=0.005)
-    p.add_argument("--occlusion-depth", type=int, default=5)
-    p.add_argument("--variant", default="llvm_ad_rgb")
+    p.add_argument("--threshold-sr", type=POSITIVE, default=0.005,
+                   help="photometric_direct's leaf solid angle (sr): smaller is finer for area luminaires")
+    p.add_argument("--occlusion-depth", type=COUNT, default=5,
+                   help="photometric_direct's levels of shadow-edge refinement (0: none)")
+    p.add_argument("--variant", default="llvm_ad_rgb", help="Mitsuba variant (llvm_ad_spectral, cuda_ad_rgb, ...)")
     p.add_argument("-D", dest="define", action="append", metavar="KEY=VALUE", help="scene parameter")
     p.set_defaults(run=_illuminance)
 
@@ -374,7 +455,17 @@ def _design(args):
                   f"{'  ok' if d.feasible else ''}   ", end="", file=sys.stderr, flush=True)
         return show
     fine_pts = fine[fine_keep]
-    result = design.optimise(problem, iterations=args.iterations, progress=bar("design"), check=fine_pts)
+    iterations = args.iterations
+    if set(vary) == {"scale"}:
+        # E is linear in dimming: with dimming alone, every luminaire at its upper bound is the
+        # brightest design there is, so an unreachable mean is known after one evaluation.
+        full = np.ones(len(problem.variables))
+        top, _ = requirement.report(problem.evaluate(full)[0])
+        if top < requirement.mean_lux:
+            print(f"design: every luminaire at full output gives mean {top:.1f} lx < {requirement.mean_lux:g} lx: "
+                  "the target is out of reach; writing full output as the best compromise", file=sys.stderr)
+            problem.u0, iterations = full, 1
+    result = design.optimise(problem, iterations=iterations, progress=bar("design"), check=fine_pts)
     print(file=sys.stderr)
     results = [result]
     if args.baseline:
@@ -398,8 +489,6 @@ def _design(args):
               "min_uniformity": requirement.min_uniformity, "rated_flux_lm": problem.rated, "results": {}}
     before = field(result.start)
     result.start.checked = problem.requirement.report(before[fine_keep])
-    lux.isolux_png(os.path.join(args.out_dir, "before.png"), a, b, before, labels=labels,
-                   title=f"{stem}: before ({result.start.flux:.0f} lm)")
     for res in results:
         d = res.best
         mean, u0 = d.checked
@@ -408,8 +497,11 @@ def _design(args):
             "mean_lux": mean, "uniformity": u0, "evaluations": res.evaluations, "seconds": res.seconds}
     d = result.best
     after = field(d)
-    lux.isolux_png(os.path.join(args.out_dir, "after.png"), a, b, after, labels=labels,
-                   title=f"{stem}: designed ({d.flux:.0f} lm)")
+    top = float(np.nanmax([np.nanmax(before), np.nanmax(after)]))      # one scale for the two maps
+    excluded = f"within {args.clearance:g} m of an obstacle" if args.clearance > 0 else None
+    for name, values, what, flux in (("before", before, "before", result.start.flux), ("after", after, "designed", d.flux)):
+        lux.isolux_png(os.path.join(args.out_dir, f"{name}.png"), a, b, values, labels=labels, top=top,
+                       excluded=excluded, title=f"{stem}: {what} ({flux:.0f} lm; check grid {cn}x{cm})")
     problem.apply(d)
     scene_out = os.path.join(args.out_dir, f"{stem}_designed.xml")
     design.write_scene(mi, problem, d, args.scene, scene_out,
@@ -436,27 +528,27 @@ def _design(args):
 def _design_parser(sub):
     p = sub.add_parser("design", help="optimise dimming, aim and placement of a scene's photometric luminaires "
                                       "against a mean-illuminance and uniformity target (Dr.Jit gradients)")
-    p.add_argument("scene")
+    p.add_argument("scene", help="Mitsuba scene XML file with photometric_point luminaires")
     p.add_argument("--plane", default="z=0.8", help="work plane AXIS=OFFSET (default z=0.8)")
     p.add_argument("--extent", required=True, help="A0,A1,B0,B1: the grid's range on the plane's two axes (m)")
     p.add_argument("--grid", default="44x28", help="NxM receiver points the optimisation sees")
     p.add_argument("--check-grid", help="NxM points of the finer grid each result is checked on (default 2x)")
-    p.add_argument("--clearance", type=float, default=0.0,
+    p.add_argument("--clearance", type=NON_NEGATIVE, default=0.0,
                    help="leave out points within this distance (m) of an obstacle along the plane")
-    p.add_argument("--target-mean", type=float, default=500.0, help="mean illuminance to reach (lx)")
-    p.add_argument("--min-uniformity", type=float, default=0.6, help="U0 = Emin/Emean to reach")
+    p.add_argument("--target-mean", type=POSITIVE, default=500.0, help="mean illuminance to reach (lx)")
+    p.add_argument("--min-uniformity", type=FRACTION, default=0.6, help="U0 = Emin/Emean to reach")
     p.add_argument("--vary", default="scale", help="comma list of scale, aim, position")
     p.add_argument("--group", default="luminaire", choices=["luminaire", "file", "all"],
                    help="one set of variables per luminaire, per file, or for all")
     p.add_argument("--bounds", default="", help="KIND=LO:HI,...: dimming (fraction of the scene's scale), "
                                                 "aim (deg about the luminaire's X and Y), position (m in x and y); "
                                                 "defaults scale=0:1, aim=-30:30, position=-0.5:0.5")
-    p.add_argument("--start-dimming", type=float, default=1.0, help="every luminaire's dimming at the start")
-    p.add_argument("--iterations", type=int, default=100)
+    p.add_argument("--start-dimming", type=FRACTION, default=1.0, help="every luminaire's dimming at the start")
+    p.add_argument("--iterations", type=POSITIVE_INT, default=100, help="gradient steps (Adam)")
     p.add_argument("--baseline", action="store_true",
                    help="also run the grid/compass search with as many illuminance evaluations")
-    p.add_argument("-o", "--out-dir", default="out/design")
-    p.add_argument("--variant", default="llvm_ad_rgb")
+    p.add_argument("-o", "--out-dir", default="out/design", help="folder of the designed scene, CSV, maps, report")
+    p.add_argument("--variant", default="llvm_ad_rgb", help="Mitsuba variant (llvm_ad_spectral, cuda_ad_rgb, ...)")
     p.add_argument("-D", dest="define", action="append", metavar="KEY=VALUE", help="scene parameter")
     p.set_defaults(run=_design)
 
@@ -469,7 +561,10 @@ def main(argv=None):
     problem. Warnings (a luminaire's, numpy's, Python's) never reach stderr as Python prints
     them: each is one ``photometric: warning:`` line after the command succeeded."""
     import photometry
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:           # --help (0) or a bad argument (2, its one line printed)
+        return e.code
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         warnings.filterwarnings("ignore", category=ResourceWarning)

@@ -32,6 +32,25 @@ def spectral_tools(mi, dr):
     return shifted
 
 
+def checked_scale(emitter, plugin, keys, name="scale"):
+    """A luminaire's ``scale`` after an edit through ``mi.traverse``: refused when negative (a
+    luminaire emits no negative light), naming plugin and parameter; the last accepted value is
+    kept then, so the scene stays as it was."""
+    import drjit as dr
+    import mitsuba as mi
+    value = getattr(emitter, name)
+    if keys and name not in keys:
+        return
+    values = np.array(dr.detach(value), dtype=np.float64).ravel()
+    low = float(values.min()) if values.size else 0.0
+    if not low >= 0.0:
+        previous = getattr(emitter, "accepted_" + name, None)
+        if previous is not None:         # mi.traverse wrote into the emitter's own array: write back
+            mi.set_property(value, type(value)(previous))
+        raise plugin_error(plugin, name, f"must be ≥ 0, got {low:g}")
+    setattr(emitter, "accepted_" + name, values.astype(np.float32))
+
+
 def plugin_error(plugin, parameter, problem):
     """The error of a bad plugin parameter, naming both, as Mitsuba's own plugins do."""
     return photometry.PhotometryError(f"{plugin}: parameter '{parameter}' {problem}")
@@ -172,8 +191,9 @@ def load_emission(emitter, props, plugin, settings=None):
     if "to_world" in props:
         raise plugin_error(plugin, "to_world", "is not allowed: the luminaire takes its placement from its shape "
                                                "(set to_world on the shape)")
-    emitter.scale = mi.Float(number(props, plugin, "scale", 1.0))
+    emitter.scale = mi.Float(number(props, plugin, "scale", 1.0, low=0.0))
     dr.make_opaque(emitter.scale)
+    emitter.accepted_scale = np.array([number(props, plugin, "scale", 1.0, low=0.0)], dtype=np.float32)
     emitter.filename = props.get("filename", "")
     emitter.grazing_cos = number(props, plugin, "grazing_cos", 0.01, float, 0.0, 1.0, low_open=True)
     emitter.raw_intensity = bool(props.get("raw_intensity", False))

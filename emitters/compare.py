@@ -44,7 +44,7 @@ def flip(a, b):
 METRICS = {"relmse": relmse, "psnr": psnr, "flip": flip}
 
 
-def heatmap(a, b, out):
+def heatmap(a, b, out, names=("A", "B")):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -55,6 +55,7 @@ def heatmap(a, b, out):
     fig, ax = plt.subplots(figsize=(5, 4.2))
     im = ax.imshow(rel, cmap="RdBu_r", vmin=-lim, vmax=lim)
     fig.colorbar(im, ax=ax, label="(A − B) / B, luminance")
+    ax.set_title(f"A: {names[0]}\nB: {names[1]} (reference)", fontsize=8)
     ax.axis("off")
     fig.tight_layout()
     fig.savefig(out, dpi=100)

@@ -44,10 +44,13 @@ import numpy as np
 
 
 PLUGIN = "photometric_cylinder"
+PARAMETERS = ("filename", "radiance", "intensity", "raw_intensity", "scale", "tilt_deg", "levels", "tolerance", "mode",
+              "method", "resolution", "caps", "sampling", "threshold_sr", "subdivision_depth", "point_ratio",
+              "grazing_cos")          # what the docstring lists (the CLI suggests from these)
 
 
 def define(mi, dr):
-    from .common import (checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
+    from .common import (checked_scale, checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
                          offset_origin, opaque_rows, plugin_error, put_emission, recheck_after_edit,
                          reconstruction_settings, reload_file, renamed, shares_luminaire, spectral_tools,
                          subdivision_settings, to_frame)
@@ -525,6 +528,7 @@ def define(mi, dr):
             put_emission(self, callback)
 
         def parameters_changed(self, keys):
+            checked_scale(self, PLUGIN, keys)
             reload_file(self, PLUGIN, keys)
             if not keys or "parent" in keys:
                 recheck_after_edit(self)

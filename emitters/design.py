@@ -553,14 +553,16 @@ def convergence_png(results, path, requirement):
         h = res.history
         x = [r["iteration"] for r in h]
         flux = [r["design_flux"] if r["feasible"] else np.nan for r in h]
-        axes[0].plot(x, flux, ".", ms=3, label=f"{res.method} (feasible points)")
-        axes[1].plot(x, [r["mean"] for r in h], lw=1, label=res.method)
-        axes[2].plot(x, [r["uniformity"] for r in h], lw=1, label=res.method)
-    axes[0].set_ylabel("flux after rescaling (lm)")
-    axes[1].set_ylabel("mean illuminance (lx)")
-    axes[1].axhline(requirement.mean_lux, color="k", lw=0.6, ls="--")
-    axes[2].set_ylabel("uniformity U0")
-    axes[2].axhline(requirement.min_uniformity, color="k", lw=0.6, ls="--")
+        line, = axes[0].plot(x, [r["design_flux"] for r in h], lw=0.8, alpha=0.5)
+        axes[0].plot(x, flux, ".", ms=3, color=line.get_color(), label=f"{res.method} (dots: feasible)")
+        axes[1].plot(x, [r["uniformity"] for r in h], lw=1, label=res.method)
+        axes[2].plot(x, [max(r.get("objective", np.nan), 1e-12) for r in h], lw=1, label=res.method)
+    # Ē itself is not plotted: every design is rescaled onto the target mean, so it is flat.
+    axes[0].set_ylabel(f"flux at Ē = {requirement.mean_lux:g} lx (lm)")
+    axes[1].set_ylabel("uniformity U0")
+    axes[1].axhline(requirement.min_uniformity, color="k", lw=0.6, ls="--", label="required")
+    axes[2].set_ylabel("objective (flux + penalties)")
+    axes[2].set_yscale("log")
     for ax in axes:
         ax.set_xlabel("illuminance evaluation")
         ax.legend(fontsize=7)

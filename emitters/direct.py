@@ -46,6 +46,8 @@ import photometry
 
 
 PLUGIN = "photometric_direct"
+PARAMETERS = ("threshold_sr", "subdivision_depth", "point_ratio", "occlusion_depth", "leaf", "indirect", "max_depth",
+              "hide_emitters", "max_path_depth")          # what the docstring lists (the CLI suggests from these)
 GATHER_POINTS = 8           # from this many separate point luminaires on, they are walked in one loop
 
 

@@ -38,7 +38,10 @@ def _norm(lo, hi, log):
 
 def draw(ax, values, quantity="luminance", value_range=None, log=False, colorbar=True):
     """Draw one false-colour panel on matplotlib axes; pixels without a value (NaN: no
-    receiver there) are black. Returns the image artist."""
+    receiver there) are black. Values above the scale are clipped to its top colour, and the
+    bar then ends in an arrow labelled with the largest value (as Radiance's falsecolor and
+    DIALux mark it), so a reader never takes the bar's end for the maximum. Returns the image
+    artist."""
     import matplotlib.pyplot as plt
     if quantity not in UNITS:
         raise ValueError(f"quantity must be one of {sorted(UNITS)}, got {quantity!r}")
@@ -50,18 +53,32 @@ def draw(ax, values, quantity="luminance", value_range=None, log=False, colorbar
     im = ax.imshow(np.ma.masked_invalid(shown), cmap=cmap, norm=_norm(lo, hi, log), interpolation="nearest")
     ax.axis("off")
     if colorbar:
-        ax.figure.colorbar(im, ax=ax, label=UNITS[quantity], fraction=0.046, pad=0.03)
+        finite = np.asarray(values, dtype=np.float64)
+        finite = finite[np.isfinite(finite)]
+        top = float(finite.max()) if finite.size else hi
+        clipped = top > hi * (1 + 1e-6)
+        bar = ax.figure.colorbar(im, ax=ax, label=UNITS[quantity], fraction=0.046, pad=0.03,
+                                 extend="max" if clipped else "neither")
+        if clipped:
+            share = float(np.mean(finite > hi))
+            bar.ax.set_title(f"▲ max {top:.3g}\n({100 * share:.2g} % above)", fontsize=7)
     return im
 
 
-def write_png(path, values, quantity="luminance", value_range=None, log=False, title=""):
-    """A false-colour PNG with its scale bar."""
+def write_png(path, values, quantity="luminance", value_range=None, log=False, title="", lights=None):
+    """A false-colour PNG with its scale bar; ``lights`` (pixel positions, ``luminaire_pixels``)
+    marks the point luminaires, which no camera sees."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     h, w = np.shape(values)[:2]
     fig, ax = plt.subplots(figsize=(4.8 * max(w / h, 0.6) + 1.2, 4.8))
     draw(ax, values, quantity, value_range, log)
+    if lights is not None and len(lights):
+        ax.plot(lights[:, 0], lights[:, 1], "o", ms=6, mfc="none", mec="white", mew=1.2, label="luminaire")
+        ax.plot(lights[:, 0], lights[:, 1], "+", ms=4, color="white", mew=1.0)
+        ax.set_xlim(-0.5, w - 0.5), ax.set_ylim(h - 0.5, -0.5)
+        ax.legend(loc="lower left", fontsize=7, framealpha=0.6)
     finite = np.asarray(values)[np.isfinite(values)]
     if finite.size:
         title = f"{title}\n" if title else ""
@@ -86,6 +103,31 @@ def _pixel_rays(mi, sensor):
     x, y = mi.Float(idx % w) + 0.5, mi.Float(idx // w) + 0.5
     ray, _ = sensor.sample_ray(0.0, 0.5, mi.Point2f(x / w, y / h), mi.Point2f(0.5))
     return ray, w, h
+
+
+def luminaire_pixels(mi, scene, sensor=None):
+    """(K, 2) pixel positions (x right, y down) of the point luminaires (photometric_point, and
+    the members of a photometric_array) that the camera sees: inside its view and not hidden
+    behind a surface."""
+    import drjit as dr
+    sensor = sensor or scene.sensors()[0]
+    points = []
+    for em in scene.emitters():
+        kind = getattr(em, "walk_kind", None)
+        for m in (em.walk_members() if kind == "array" else [em] if kind == "point" else []):
+            points.append([float(dr.detach(c)[0]) for c in m.walk_position()])
+    if not points:
+        return np.zeros((0, 2))
+    p = np.array(points)
+    it = dr.zeros(mi.Interaction3f, len(p))
+    it.p = mi.Point3f(*[mi.Float(p[:, k].astype(np.float32)) for k in range(3)])
+    ds, weight = sensor.sample_direction(it, mi.Point2f(0.5))
+    seen = np.array(dr.max(weight) > 0, dtype=bool).ravel() if dr.size_v(weight) else np.ones(len(p), bool)
+    ray = mi.Ray3f(it.p + ds.d * 1e-3, ds.d)        # from each luminaire toward the camera
+    ray.maxt = ds.dist * (1 - 1e-4) - 1e-3
+    seen &= ~np.array(scene.ray_test(ray), dtype=bool)
+    uv = np.stack([np.array(ds.uv.x), np.array(ds.uv.y)], -1)
+    return uv[seen]
 
 
 def emitter_mask(mi, scene, sensor=None):

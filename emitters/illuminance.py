@@ -134,19 +134,41 @@ def summary(lux):
             "uniformity": float(e.min() / mean) if mean > 0 else 0.0}
 
 
-def isolux_png(path, a, b, lux, labels=("x (m)", "y (m)"), title="", levels=10):
-    """False-colour illuminance map with isolux lines and a lux colour bar."""
+def round_levels(top, count=10):
+    """Isolux levels at round values (1, 2, 2.5 or 5 × 10^k lx apart), about ``count`` of them
+    up to ``top``: the steps a lighting designer reads on a plan, not top/10."""
+    if not top > 0:
+        return np.array([0.0, 1.0])
+    raw = top / count
+    k = 10.0 ** np.floor(np.log10(raw))
+    step = next(m * k for m in (1.0, 2.0, 2.5, 5.0, 10.0) if m * k >= raw)
+    return np.arange(0.0, top + step * 0.999, step)
+
+
+def isolux_png(path, a, b, lux, labels=("x (m)", "y (m)"), title="", levels=10, top=None, excluded=None):
+    """False-colour illuminance map with isolux lines at round values and a lux colour bar.
+    ``top`` fixes the scale (maps of one room side by side share one); points without a value
+    (NaN: left out, e.g. within the clearance of a desk screen) are hatched and named
+    ``excluded`` in the legend."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     s = summary(lux)
     fig, ax = plt.subplots(figsize=(6.4, 5.2))
-    top = max(s["max"], 1e-12)
+    top = max(s["max"] if top is None else top, 1e-12)
+    steps = round_levels(top, levels)
     lux = np.ma.masked_invalid(lux)
-    filled = ax.contourf(a, b, lux, levels=np.linspace(0, top, 4 * levels + 1), cmap="inferno")
-    lines = ax.contour(a, b, lux, levels=np.linspace(0, top, levels + 1)[1:-1], colors="white", linewidths=0.6)
+    filled = ax.contourf(a, b, np.minimum(lux, steps[-1]), levels=np.linspace(0, steps[-1], 4 * (len(steps) - 1) + 1),
+                         cmap="inferno")
+    lines = ax.contour(a, b, lux, levels=steps[1:-1], colors="white", linewidths=0.6)
     ax.clabel(lines, fmt="%.0f", fontsize=7)
-    fig.colorbar(filled, ax=ax, label="illuminance (lux)")
+    fig.colorbar(filled, ax=ax, label="illuminance (lux)", ticks=steps)
+    if np.ma.count_masked(lux):
+        import matplotlib.patches as mpatches
+        ax.contourf(a, b, np.ma.getmaskarray(lux).astype(float), levels=[0.5, 1.5], colors="none", hatches=["////"])
+        ax.legend(handles=[mpatches.Patch(facecolor="white", hatch="////", edgecolor="grey",
+                                          label=excluded or "not calculated (obstacle)")],
+                  loc="upper right", fontsize=7, framealpha=0.8)
     ax.set_xlabel(labels[0])
     ax.set_ylabel(labels[1])
     ax.set_aspect("equal")

@@ -42,6 +42,9 @@ import numpy as np
 import photometry
 
 PLUGIN = "photometric_panels"
+PARAMETERS = ("filename", "radiance", "intensity", "raw_intensity", "scale", "grazing_cos", "threshold_sr",
+              "subdivision_depth", "split", "point_ratio", "tilt_deg", "levels", "tolerance", "mode", "method",
+              "resolution", "dimming", "selection", "cluster", "sampling_weight")          # what the docstring lists (the CLI suggests from these)
 CORNERS = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]])
 
 
@@ -125,7 +128,7 @@ def check_layout(vertices, faces, uv, where):
 def define(mi, dr):
     import types
 
-    from .common import (checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
+    from .common import (checked_scale, checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
                          offset_origin, plugin_error, put_emission, recheck_after_edit, reload_file,
                          shares_luminaire, spectral_tools, subdivision_settings, texture_luminance, to_frame)
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
@@ -538,6 +541,7 @@ def define(mi, dr):
                     callback.put("dimming", self.dimming, mi.ParamFlags.Differentiable)
 
         def parameters_changed(self, keys):
+            checked_scale(self, PLUGIN, keys)
             reload_file(self, PLUGIN, keys)
             recheck_after_edit(self)
             self.color_norm = color_norm(mi, dr, self)

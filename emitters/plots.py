@@ -34,6 +34,9 @@ def polar_plot(model, out, title=None):
     ax.plot(np.radians(angle), a, label="C0 – C180")
     ax.plot(np.radians(angle), b, "--", label="C90 – C270")
     ax.set_thetagrids(range(0, 360, 30), labels=[f"{(t if t <= 180 else 360 - t)}°" for t in range(0, 360, 30)])
+    # which half is which plane: γ grows to the right in C0 / C90, to the left in C180 / C270
+    fig.text(0.03, 0.9, "left half:\nC180 and C270", fontsize=8, va="top")
+    fig.text(0.97, 0.9, "right half:\nC0 and C90", fontsize=8, va="top", ha="right")
     ax.legend(loc="lower right", fontsize=8, bbox_to_anchor=(1.12, -0.08))
     ax.set_title(title or "candela", fontsize=9)
     fig.tight_layout()

@@ -33,12 +33,16 @@ Units: intensity in candela; a diffuse surface of albedo ρ then has radiance
 
 import math
 
+import numpy as np
+
 
 PLUGIN = "photometric_point"
+PARAMETERS = ("filename", "intensity", "raw_intensity", "scale", "tilt_deg", "levels", "tolerance", "mode", "method",
+              "resolution", "to_world")          # what the docstring lists (the CLI suggests from these)
 
 
 def define(mi, dr):
-    from .common import (color_norm, constant_texture, direction_sample, frame_of, from_frame, intensity_key,
+    from .common import (checked_scale, color_norm, constant_texture, direction_sample, frame_of, from_frame, intensity_key,
                          luminaire, number, put_filename, reconstruction_settings, reload_file,
                          shares_luminaire, spectral_tools, to_frame)
 
@@ -51,13 +55,14 @@ def define(mi, dr):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.DeltaPosition
             self.intensity = constant_texture(self, PLUGIN, props, "intensity")
-            self.scale = mi.Float(number(props, PLUGIN, "scale", 1.0))
+            self.scale = mi.Float(number(props, PLUGIN, "scale", 1.0, low=0.0))
             self.filename = props.get("filename", "")
             self.luminaire = luminaire(self.filename, props, reconstruction_settings(props, PLUGIN), emitter=self) \
                 if self.filename else None
             self.raw_intensity = bool(props.get("raw_intensity", False))
             self.color_norm = color_norm(mi, dr, self, intensity_key(props))
             dr.make_opaque(self.scale)
+            self.accepted_scale = np.array([number(props, PLUGIN, "scale", 1.0, low=0.0)], dtype=np.float32)
             self.to_world = TRANSFORM(self.world_transform())
             self._update_frame()
 
@@ -188,6 +193,7 @@ def define(mi, dr):
             put_filename(self, callback)
 
         def parameters_changed(self, keys):
+            checked_scale(self, PLUGIN, keys)
             reload_file(self, PLUGIN, keys)
             self.color_norm = color_norm(mi, dr, self)
             if not keys or "to_world" in keys:

@@ -45,6 +45,12 @@ def load(path, tilt_deg=0.0, raw=None):
     file's bytes when the caller has read them already."""
     if raw is None:
         raw = read_bytes(path)
-    if _looks_like_ldt(path, raw):
+    if not _looks_like_ldt(path, raw):
+        return read_ies(path, raw, tilt_deg)
+    if os.path.splitext(str(path))[1].lower() == ".ldt":
         return read_ldt(path, raw, tilt_deg)
-    return read_ies(path, raw, tilt_deg)
+    try:                        # no extension to go by, and no IES header: EULUMDAT, if anything
+        return read_ldt(path, raw, tilt_deg)
+    except PhotometryError as e:
+        raise PhotometryError("looks like no photometric file: not IES (no IESNA header, no TILT= line), and "
+                              f"read as EULUMDAT, line {e.line}: {e.reason}", path) from None

@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import PhotometryWarning
 
-VERSION = 4
+VERSION = 5
 
 
 def directory():

@@ -270,6 +270,14 @@ class Photometry:
         from .reconstruction import reconstruct
         return reconstruct(self, **settings)
 
+    def _stated_lor(self):
+        """The light output ratio the file itself states (EULUMDAT's LORL, as a fraction)."""
+        try:
+            value = float((getattr(self, "keywords", None) or {}).get("LORL", "nan")) / 100.0
+        except ValueError:
+            return None
+        return value if value == value else None
+
     def info(self):
         """A JSON-ready summary (what ``photometric info --json`` prints)."""
         return {
@@ -285,6 +293,10 @@ class Photometry:
             "tilt": self.tilt,
             "lumens_rated": self.lumens_rated,
             "lumens_integrated": round(self.flux(), 4),
+            # light output ratio: the luminaire's (zonal) lumens over its lamps' rated lumens
+            "light_output_ratio": (round(self.flux() / self.lumens_rated, 5)
+                                   if self.lumens_rated else None),
+            "light_output_ratio_stated": self._stated_lor(),
             "lumens_trapezoid": round(self.flux("trapezoid"), 4),
             "max_candela": round(self.max_candela, 4),
             "beam_angle_deg": round(self.beam_angle_deg, 2),

@@ -461,7 +461,11 @@ class BakedSolid:
         # the two arctangents of (θ, φ) (measured: the lookup is most of a point light's cost).
         self.octahedral = None
         if dom.full_azimuth:
-            m = 2 * self.n_theta                # twice the nodes a side: as fine as the (θ, φ) table everywhere
+            # Twice the nodes a side (as fine as the (θ, φ) table everywhere), and an odd count:
+            # the map folds |x| and |y| (kinks along the C0-C180 and C90-C270 planes, where files
+            # are measured), which then lie on node lines, not inside cells, where a bilinear
+            # blend across the fold left a dip of 0.5 % and a derivative 10-18 % off.
+            m = 2 * self.n_theta + 1
             t = (np.arange(m) + 0.5) / m * 2.0 - 1.0
             PX, PY = np.meshgrid(t, t, indexing="xy")          # rows: y, columns: x
             d = octahedral_to_unit(PX.ravel(), PY.ravel())

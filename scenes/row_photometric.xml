@@ -6,10 +6,12 @@
     <default name="sampler" value="independent"/>
     <default name="scale" value="1"/>
     <default name="res" value="320"/>
+    <default name="origin" value="-6.8, -1.6, 1.8"/>
+    <default name="target" value="1.0, 0.5, 0.7"/>
     <integrator type="path"><integer name="max_depth" value="3"/></integrator>
     <sensor type="perspective">
         <float name="fov" value="60"/>
-        <transform name="to_world"><lookat origin="-6.8, -1.6, 1.8" target="1.0, 0.5, 0.7" up="0, 0, 1"/></transform>
+        <transform name="to_world"><lookat origin="$origin" target="$target" up="0, 0, 1"/></transform>
         <sampler type="$sampler"><integer name="sample_count" value="$spp"/></sampler>
         <film type="hdrfilm"><integer name="width" value="$res"/><integer name="height" value="$res"/></film>
     </sensor>

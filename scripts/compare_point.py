@@ -42,7 +42,10 @@ def side_by_side(panels, out, title):
     k = 0.95 / max(max(float(np.percentile(v, 99.9)), 1e-30) for v in lit)
     hi = max(falsecolor.auto_range(v)[1] for v in lit)
     n = len(panels)
-    fig, axes = plt.subplots(2, n, figsize=(4.2 * n + 0.8, 8.4), squeeze=False)
+    # a narrow last column holds the colour bar, so every image panel has the same width
+    fig, axes = plt.subplots(2, n + 1, figsize=(4.2 * n + 1.2, 8.4), squeeze=False,
+                             gridspec_kw={"width_ratios": [1.0] * n + [0.05]})
+    axes[0, n].axis("off")
     for i, (label, img, seconds, _) in enumerate(panels):
         srgb = np.clip(img[..., :3] * k, 0, 1)
         srgb = np.where(srgb <= 0.0031308, 12.92 * srgb, 1.055 * srgb ** (1 / 2.4) - 0.055)
@@ -50,7 +53,8 @@ def side_by_side(panels, out, title):
         axes[0, i].set_title(f"{label}\n{seconds:.2f} s", fontsize=10)
         axes[0, i].axis("off")
         im = falsecolor.draw(axes[1, i], lum[i], "luminance", (hi / 300.0, hi), log=True, colorbar=False)
-    fig.colorbar(im, ax=list(axes[1]), label=falsecolor.UNITS["luminance"], fraction=0.03, pad=0.02)
+        axes[1, i].set_title(f"{label.split(' (')[0]}: luminance\nfalse colour, log scale", fontsize=9)
+    fig.colorbar(im, cax=axes[1, n], label=falsecolor.UNITS["luminance"])
     fig.suptitle(title, fontsize=11)
     os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
     fig.savefig(out, dpi=100, bbox_inches="tight")

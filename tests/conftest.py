@@ -25,6 +25,16 @@ REAL = os.path.normpath(os.environ.get("PHOTOMETRY_REAL_DIR") or os.path.join(
 SCENES = os.path.normpath(os.path.join(os.path.dirname(__file__), "..", "scenes"))
 
 
+def bundled_scenes():
+    """The example scenes this project ships (scripts/make_scenes.py and the regression scenes),
+    by name: a scene a user saves into scenes/ is not one the tests know."""
+    import json
+    with open(os.path.join(os.path.dirname(__file__), "references", "tolerances.json")) as f:
+        regression = json.load(f)
+    from emitters.regression import DESIGN_SCENES
+    return sorted(set(regression) | set(DESIGN_SCENES))
+
+
 def real_files():
     if not os.path.isdir(REAL):
         return []
@@ -34,11 +44,13 @@ def real_files():
 def real_path(name):
     path = os.path.join(REAL, name)
     if not os.path.exists(path):
-        pytest.skip(f"real photometric corpus not found at {REAL}")
+        pytest.skip(MISSING_CORPUS)
     return path
 
 
-needs_real = pytest.mark.skipif(not os.path.isdir(REAL), reason=f"real photometric corpus not found at {REAL}")
+MISSING_CORPUS = (f"real photometric corpus not found at {REAL} (set PHOTOMETRY_REAL_DIR to a folder of "
+                  "IES/LDT files with their SOURCES.md)")
+needs_real = pytest.mark.skipif(not os.path.isdir(REAL), reason=MISSING_CORPUS)
 
 
 def sources_reference():

@@ -123,3 +123,73 @@ def test_render_falsecolor_of_the_row_scene(tmp_path, capsys):
     assert out.exists() and (tmp_path / "row_falsecolor.png").stat().st_size > 5000
     img = np.array(mi.Bitmap(str(out)))
     assert img.shape == (32, 32, 3) and img.mean() > 0
+
+
+WALL = os.path.join(SCENES, "luminaires", "wallwasher.ies")
+
+
+def _scene(tmp_path, name, emitter):
+    path = tmp_path / name
+    path.write_text('<scene version="3.0.0">\n    <shape type="rectangle"/>\n'
+                    f'    {emitter}\n</scene>\n')
+    return str(path)
+
+
+def _bad_arguments(tmp_path):
+    """(argv, what the one line must contain) for every subcommand's careless inputs."""
+    good = _scene(tmp_path, "good.xml", f'<emitter type="photometric_point"><string name="filename" value="{WALL}"/>'
+                                        '</emitter>')
+    typo = _scene(tmp_path, "typo.xml", '<emitter type="photometric_point">\n'
+                                        f'        <string name="filenme" value="{WALL}"/></emitter>')
+    scael = _scene(tmp_path, "scael.xml", f'<emitter type="photometric_point"><string name="filename" value="{WALL}"/>'
+                                          '\n        <float name="scael" value="2"/></emitter>')
+    negative = _scene(tmp_path, "negative.xml", f'<emitter type="photometric_point"><string name="filename" '
+                                                f'value="{WALL}"/><float name="scale" value="-1"/></emitter>')
+    missing = _scene(tmp_path, "missing.xml", '<emitter type="photometric_point">'
+                                              '<string name="filename" value="nothere.ies"/></emitter>')
+    readme = tmp_path / "readme.txt"
+    readme.write_text("Some notes\nabout nothing in particular\n")
+    out = str(tmp_path / "o")
+    return [
+        (["render", good, "--spp", "-4", "-o", out + ".exr"], ["--spp", "must be ≥ 1, got -4"]),
+        (["render", good, "--spp", "0", "-o", out + ".exr"], ["--spp", "must be ≥ 1, got 0"]),
+        (["render", good, "--seed", "-1", "-o", out + ".exr"], ["--seed", "≥ 0"]),
+        (["render", typo, "-o", out + ".exr"], [typo, "line 3", "photometric_point", "'filenme'",
+                                               "did you mean 'filename'"]),
+        (["render", scael, "-o", out + ".exr"], [scael, "line 3", "'scael'", "did you mean 'scale'"]),
+        (["render", negative, "-o", out + ".exr"], [negative, "photometric_point", "'scale'", "≥ 0, got -1"]),
+        (["render", missing, "-o", out + ".exr"], [missing, "nothere.ies", "not found"]),
+        (["illuminance", good, "--clearance", "-1", "-o", out + ".csv"], ["--clearance", "≥ 0, got -1"]),
+        (["illuminance", good, "--threshold-sr", "0", "-o", out + ".csv"], ["--threshold-sr", "> 0, got 0"]),
+        (["illuminance", good, "--grid", "1x5", "-o", out + ".csv"], ["--grid 1x5"]),
+        (["illuminance", typo, "-o", out + ".csv"], [typo, "'filenme'", "did you mean 'filename'"]),
+        (["plot", SPOT, "--isolux", out + ".png", "--height", "-3"], ["--height", "> 0, got -3"]),
+        (["plot", SPOT, "--isolux", out + ".png", "--height", "0"], ["--height", "> 0, got 0"]),
+        (["info", str(readme)], [str(readme), "looks like no photometric file", "EULUMDAT, line 2"]),
+        (["design", good, "--extent=-1,1,-1,1", "--iterations", "0"], ["--iterations", "≥ 1, got 0"]),
+        (["design", good, "--extent=-1,1,-1,1", "--target-mean", "-5"], ["--target-mean", "> 0, got -5"]),
+        (["design", typo, "--extent=-1,1,-1,1", "-o", out], [typo, "'filenme'"]),
+        (["compare", str(tmp_path / "none.exr"), str(tmp_path / "none.exr")], ["none.exr", "no such file"]),
+    ]
+
+
+def test_every_subcommand_refuses_careless_input_in_one_line_in_a_fresh_process(tmp_path):
+    """The table of the subcommands × careless inputs: exit 2, exactly one stderr line naming the
+    file (and its line, where there is one) and the parameter, no traceback; in fresh processes,
+    as a user meets them."""
+    from concurrent.futures import ThreadPoolExecutor
+    cases = _bad_arguments(tmp_path)
+    assert {argv[0] for argv, _ in cases} == {"info", "plot", "render", "illuminance", "design", "compare"}
+
+    def run(argv):
+        return subprocess.run([sys.executable, "-m", "emitters.cli"] + argv, capture_output=True, text=True,
+                              timeout=120, cwd=str(tmp_path))
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(run, [argv for argv, _ in cases]))
+    for (argv, needles), done in zip(cases, runs):
+        lines = done.stderr.strip().splitlines()
+        assert done.returncode == 2, (argv, done.returncode, done.stderr[-2000:])
+        assert len(lines) == 1 and lines[0].startswith("photometric: error: "), (argv, lines)
+        assert "Traceback" not in done.stderr and "PhotometryError" not in lines[0], (argv, lines)
+        for needle in needles:
+            assert needle in lines[0], (argv, needle, lines[0])

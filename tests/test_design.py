@@ -248,16 +248,17 @@ def test_a_custom_objective_through_the_python_api(rgb):
     (["--bounds", "aim=10"], "--bounds expects KIND=LO:HI"),
     (["--bounds", "scale=0.5:0.2"], "lower bound"),
     (["--bounds", "tilt=0:1"], "unknown parameter kind 'tilt'"),
-    (["--group", "room"], None),
-    (["--iterations", "0"], "--iterations"),
+    (["--group", "room"], "argument --group: invalid choice: 'room'"),
+    (["--iterations", "0"], "--iterations: must be ≥ 1, got 0"),
+    (["--target-mean", "-5"], "--target-mean: must be > 0, got -5"),
+    (["--min-uniformity", "1.5"], "--min-uniformity: must be ≤ 1, got 1.5"),
 ])
 def test_bad_design_input_is_one_line_and_exit_2(rgb_cli, tmp_path, capsys, args, message):
-    with pytest.raises(SystemExit) if message is None else _nothing():
-        status = rgb_cli.main(["design", OFFICE, "--extent=-5,5,-3,3", "--grid", "4x4", "--iterations", "1",
-                               "-o", str(tmp_path)] + args)
-        assert status == 2
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and message in err[0]
+    status = rgb_cli.main(["design", OFFICE, "--extent=-5,5,-3,3", "--grid", "4x4", "--iterations", "1",
+                           "-o", str(tmp_path)] + args)
+    assert status == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0], err
 
 
 def test_a_scene_without_photometric_luminaires_is_refused(rgb_cli, tmp_path, capsys):
@@ -265,14 +266,6 @@ def test_a_scene_without_photometric_luminaires_is_refused(rgb_cli, tmp_path, ca
                            "--grid", "4x4", "-o", str(tmp_path)])
     err = capsys.readouterr().err.strip().splitlines()
     assert status == 2 and len(err) == 1 and "no photometric_point luminaire with a file" in err[0]
-
-
-class _nothing:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
 
 
 def test_spectral_lux_is_the_rgb_lux():

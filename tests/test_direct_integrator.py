@@ -12,7 +12,7 @@ import pytest
 import emitters
 import mitsuba as mi
 import drjit as dr
-from conftest import SCENES
+from conftest import SCENES, bundled_scenes
 from photometry.closed_forms import disk_parallel, lambert_polygon, occluded_rectangle
 from _sources import DISK, RECEIVERS, RECT, RECT_VERTS
 
@@ -174,7 +174,7 @@ def test_tube_is_exact_and_deterministic():
 
 
 # -- against Mitsuba's integrators on every scene ---------------------------------------------
-SCENE_FILES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
+SCENE_FILES = bundled_scenes()
 # The Lambertian office and street: isotropic points 5 cm under a ceiling (or beside a pole) make
 # hot spots that Mitsuba's uniform choice among 48 (20) lights resolves only at thousands of
 # samples (office, direct, 128 spp: means 41-67 over three seeds around photometric_direct's 52;

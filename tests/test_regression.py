@@ -4,6 +4,7 @@ regenerates them on purpose). A 1 % change of a luminaire's scale fails; another
 
 import json
 import os
+import subprocess
 
 import numpy as np
 import pytest
@@ -15,7 +16,7 @@ from emitters.regression import DESIGN_SCENES, statistics
 REFS = os.path.join(os.path.dirname(__file__), "references")
 with open(os.path.join(REFS, "tolerances.json")) as _f:
     TOLERANCES = json.load(_f)
-NAMES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml") and f not in DESIGN_SCENES)
+NAMES = sorted(TOLERANCES)          # the scenes with a reference (a user's own scene in scenes/ is not one)
 
 
 pytestmark = pytest.mark.usefixtures("rgb")
@@ -34,8 +35,14 @@ def check(name, img):
     return abs(mean) < t["mean_tol"] and block < t["block_relmse_tol"], mean, block
 
 
-def test_every_scene_has_a_reference():
-    assert sorted(TOLERANCES) == NAMES
+def test_every_bundled_scene_has_a_reference():
+    """Each scene make_scenes.py writes, the design scenes aside, has a reference, and each
+    reference's scene exists."""
+    assert all(os.path.isfile(os.path.join(SCENES, name)) for name in NAMES)
+    tracked = subprocess.run(["git", "ls-files", "*.xml"], cwd=SCENES, capture_output=True, text=True)
+    if tracked.returncode == 0 and tracked.stdout.strip():      # the scenes the repository ships
+        shipped = {os.path.basename(f) for f in tracked.stdout.split()}
+        assert shipped - set(DESIGN_SCENES) == set(NAMES), sorted(shipped ^ set(NAMES))
     for name in NAMES:
         assert TOLERANCES[name]["mean_tol"] < 0.01      # a 1 % change is always past it
 

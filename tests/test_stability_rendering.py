@@ -11,10 +11,10 @@ import pytest
 
 import emitters
 import mitsuba as mi
-from conftest import SCENES
+from conftest import SCENES, bundled_scenes
 from photometry.closed_forms import lambert_polygon
 
-NAMES = sorted(f for f in os.listdir(SCENES) if f.endswith(".xml"))
+NAMES = bundled_scenes()
 VARIANTS = ["llvm_ad_rgb", "llvm_ad_spectral"]
 SPOT = os.path.join(SCENES, "luminaires", "spot.ies")
 mi.set_variant("llvm_ad_rgb")

@@ -1,0 +1,149 @@
+"""Gradients with respect to how a luminaire is turned: about its own axis (yaw, which moves only
+the C angle), about a horizontal axis (tilt) and both, on real files with coarse C-plane spacing
+(15°, 22.5°, 18°), in kernel mode (what ``design`` uses) and in the default baked mode, for
+``photometric_point`` and a ``photometric_array`` member through ``photometric_direct``'s
+illuminance (kernel mode, as ``design`` evaluates), and through ``prb`` renders (the default baked
+mode). ``photometric_area`` under its shape's to_world: no gradient yet (xfail, strict). References:
+central differences of the same deterministic illuminance (for prb: of renders at the seed the
+gradient pass uses, as Mitsuba keeps the primal and gradient seeds apart)."""
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+import pytest
+
+from conftest import T, real_path
+
+FILES = ["cu-calc__3.IES", "eulumdat-rs__4058075580664_FL_MAX_LUM_1200W_757_SYM_10_WAL.ldt", "lidrs__example.ldt"]
+ROTATIONS = {"yaw": (1.0, 0.0), "tilt": (0.0, 1.0), "combined": (1.0, 1.0)}
+# Central differences at H and H/2 in degrees, Richardson-extrapolated: real beams have kernels
+# 0.35° wide, whose curvature makes a plain difference at 0.05° several per cent off (measured).
+H = 0.04
+
+pytestmark = pytest.mark.usefixtures("rgb")
+
+
+def pose(v, rotation, tilt0=20.0):
+    """translate · rotate_x(tilt0 + b·v) · rotate_z(25° + a·v) · rotate_x(180°): the luminaire aimed
+    down, yawed about its own axis by a·v and tilted about the world x axis by b·v (degrees)."""
+    a, b = ROTATIONS[rotation]
+    return (mi.Transform4f().translate(mi.Vector3f(0.3, 0.2, 2.6)).rotate(mi.Vector3f(1, 0, 0), tilt0 + b * v)
+            .rotate(mi.Vector3f(0, 0, 1), 25.0 + a * v).rotate(mi.Vector3f(1, 0, 0), 180.0))
+
+
+def receivers():
+    """A floor (16 × 16 points over 6 × 6 m) and a wall beside it (x = 3 m, 8 × 6 points)."""
+    from emitters.illuminance import receivers as make
+    g = np.linspace(-2.9, 2.9, 16)
+    X, Y = np.meshgrid(g, g)
+    floor = make(mi, dr, np.stack([X.ravel(), Y.ravel(), 0 * X.ravel()], -1), (0, 0, 1))
+    Yw, Zw = np.meshgrid(np.linspace(-2.9, 2.9, 8), np.linspace(0.1, 2.4, 6))
+    wall = make(mi, dr, np.stack([3.0 + 0 * Yw.ravel(), Yw.ravel(), Zw.ravel()], -1), (-1, 0, 0))
+    return floor, wall
+
+
+def mean_lux(scene, integrator, sites):
+    from emitters.illuminance import lux
+    return sum(dr.mean(lux(mi, dr, scene, integrator, si)) for si in sites)
+
+
+def richardson(value, h=H):
+    """dvalue/dv at 0 from central differences at h and h/2, their h² error cancelled."""
+    wide = (value(h) - value(-h)) / (2 * h)
+    narrow = (value(h / 2) - value(-h / 2)) / h
+    return (4 * narrow - wide) / 3
+
+
+def check(scene, key, rotation, to_world=lambda t: t, rtol=0.01, reference=None):
+    """AD of the mean lux with respect to v against central differences (of ``reference``, the
+    same luminaires in kernel mode, where given: a baked table is the kernel sum within 1e-4 of
+    its peak, and its gradients are the kernel sum's)."""
+    integrator = mi.load_dict({"type": "photometric_direct"})
+    sites = receivers()
+    params = mi.traverse(scene)
+    kind = type(params[key])
+
+    def differences(target):
+        target_params = mi.traverse(target)
+
+        def value(v):                     # in float64: a float32 mean would round the differences
+            from emitters.illuminance import lux
+            target_params[key] = kind(to_world(pose(mi.Float(v), rotation)))
+            target_params.update()
+            return sum(np.array(lux(mi, dr, target, integrator, si), dtype=np.float64).mean() for si in sites)
+        return richardson(value), value(0.0)
+    fd, level = differences(reference if reference is not None else scene)
+    v = mi.Float(0.0)
+    dr.enable_grad(v)
+    params[key] = kind(to_world(pose(v, rotation)))
+    params.update()
+    dr.backward(mean_lux(scene, integrator, sites))
+    ad = float(dr.grad(v)[0])
+    assert abs(fd) > 1e-4 * abs(level), (fd, level)             # a derivative worth testing
+    assert ad == pytest.approx(fd, rel=rtol), (rotation, ad, fd)
+
+
+def point_scene(path, mode):
+    return mi.load_dict({"type": "scene", "lamp": {"type": "photometric_point", "filename": path, "mode": mode}})
+
+
+@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
+@pytest.mark.parametrize("name", FILES)
+def test_point_rotation_gradients_match_central_differences(name, rotation):
+    """In kernel mode, as ``design`` evaluates (the baked default's derivative is its table's
+    cell slopes: for a yaw, whose derivative cancels over a floor, 1.5-6 % off its own central
+    differences on 304 receivers and 15 % off the solid's; prb, which averages the slopes over
+    its many sample positions, is within 3 % in the default mode, below)."""
+    check(point_scene(real_path(name), "kernel"), "lamp.to_world", rotation)
+
+
+@pytest.mark.xfail(strict=True, reason="photometric_area's geometry enters photometric_direct as opaque data made "
+                                       "once per source: no gradient reaches the shape's to_world (issue 25)")
+@pytest.mark.parametrize("rotation", ["yaw"])
+@pytest.mark.parametrize("mode", ["kernel"])
+def test_area_rotation_gradients_match_central_differences(mode, rotation):
+    """A 0.3 m square panel of cu-calc__3, turned through its shape's to_world."""
+    scene = mi.load_dict({"type": "scene", "lamp": {
+        "type": "rectangle", "to_world": T().translate([0.3, 0.2, 2.6]).rotate([1, 0, 0], 180).scale(0.15),
+        "emitter": {"type": "photometric_area", "filename": real_path(FILES[0]), "mode": mode}}})
+    check(scene, "lamp.to_world", rotation, to_world=lambda t: t @ mi.Transform4f().scale(0.15))
+
+
+@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
+def test_array_member_rotation_gradients_match_central_differences(rotation):
+    """One member of a two-member photometric_array (the other a real file of another C spacing)."""
+    scene = mi.load_dict({"type": "scene", "lamps": {
+        "type": "photometric_array",
+        "turned": {"type": "photometric_point", "filename": real_path(FILES[0]), "mode": "kernel"},
+        "still": {"type": "photometric_point", "filename": real_path(FILES[2]), "mode": "kernel",
+                  "to_world": T().translate([-1.5, 0.5, 2.6]).rotate([1, 0, 0], 180)}}})
+    check(scene, "lamps.turned.to_world", rotation)
+
+
+@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
+def test_prb_rotation_gradients_match_central_differences(rotation):
+    """prb on a diffuse floor under cu-calc__3 in the default mode, 48² pixels at 64 spp: AD with
+    seed_grad = 7 against central differences of renders at seed 7 (the same sample positions)."""
+    scene = mi.load_dict({
+        "type": "scene", "integrator": {"type": "prb", "max_depth": 2},
+        "sensor": {"type": "orthographic", "to_world": T().look_at(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0])
+                   .scale([3, 3, 1]), "film": {"type": "hdrfilm", "width": 48, "height": 48, "rfilter": {"type": "box"}},
+                   "sampler": {"type": "independent", "sample_count": 64}},
+        "floor": {"type": "rectangle", "to_world": T().scale(3), "bsdf": {"type": "diffuse"}},
+        "lamp": {"type": "photometric_point", "filename": real_path(FILES[0])}})
+    params = mi.traverse(scene)
+    kind = type(params["lamp.to_world"])
+
+    def value(v):
+        params["lamp.to_world"] = kind(pose(mi.Float(v), rotation))
+        params.update()
+        return float(np.array(mi.render(scene, params, seed=7), dtype=np.float64).mean())
+    fd = richardson(value, 0.5)
+    v = mi.Float(0.0)
+    dr.enable_grad(v)
+    params["lamp.to_world"] = kind(pose(v, rotation))
+    params.update()
+    dr.backward(dr.mean(mi.render(scene, params, seed=1, seed_grad=7), axis=None))
+    ad = float(dr.grad(v)[0])
+    assert abs(fd) > 1e-4 * value(0.0)
+    assert ad == pytest.approx(fd, rel=0.03), (rotation, ad, fd)
