@@ -464,8 +464,10 @@ def _design(args):
         if top < requirement.mean_lux:
             print(f"design: every luminaire at full output gives mean {top:.1f} lx < {requirement.mean_lux:g} lx: "
                   "the target is out of reach; writing full output as the best compromise", file=sys.stderr)
-            problem.u0, iterations = full, 1
+            problem.u0, iterations = full, 0
     result = design.optimise(problem, iterations=iterations, progress=bar("design"), check=fine_pts)
+    if iterations == 0:                       # nothing to optimise: the compromise is checked as is
+        problem.settle(result.best, fine_pts)
     print(file=sys.stderr)
     results = [result]
     if args.baseline:
