@@ -44,20 +44,41 @@ def pairs(points, centres, omp):
     """All (point, centre) pairs closer than the kernel support, 1 − p = omp.
 
     Returns (pi, ci, s) with s = (t − p)/(1 − p) ∈ (0, 1], computed from the chord
-    |X − Y|² = 2(1 − t) so narrow kernels keep their precision. The pairs come from two k-d
-    trees (scipy's, in C: a fit's main cost, 3× faster than hashing cells in numpy, measured).
+    |X − Y|² = 2(1 − t) so narrow kernels keep their precision.
     """
     if len(points) == 0 or len(centres) == 0:
         e = np.zeros(0, dtype=np.int64)
         return e, e, np.zeros(0)
-    from scipy.spatial import cKDTree
     h = math.sqrt(2.0 * omp)                   # chord of the support radius
-    near = cKDTree(points).sparse_distance_matrix(cKDTree(centres), h, output_type="ndarray")
-    pi, ci = near["i"].astype(np.int64), near["j"].astype(np.int64)
-    d = points[pi] - centres[ci]
-    s = 1.0 - np.einsum("ij,ij->i", d, d) / (2.0 * omp)
-    keep = s > 0.0
-    return pi[keep], ci[keep], s[keep]
+    n = int(math.ceil(2.0 / h)) + 3
+    cc = np.floor((centres + 1.0) / h).astype(np.int64) + 1
+    key = (cc[:, 0] * n + cc[:, 1]) * n + cc[:, 2]
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    cp = np.floor((points + 1.0) / h).astype(np.int64) + 1
+    out_p, out_c, out_s = [], [], []
+    for dx in (-1, 0, 1):
+        for dy in (-1, 0, 1):
+            for dz in (-1, 0, 1):
+                k = ((cp[:, 0] + dx) * n + cp[:, 1] + dy) * n + cp[:, 2] + dz
+                lo = np.searchsorted(sorted_key, k, "left")
+                cnt = np.searchsorted(sorted_key, k, "right") - lo
+                total = int(cnt.sum())
+                if total == 0:
+                    continue
+                pi = np.repeat(np.arange(len(points)), cnt)
+                offs = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+                ci = order[np.repeat(lo, cnt) + offs]
+                d = points[pi] - centres[ci]
+                s = 1.0 - np.einsum("ij,ij->i", d, d) / (2.0 * omp)
+                keep = s > 0.0
+                out_p.append(pi[keep])
+                out_c.append(ci[keep])
+                out_s.append(s[keep])
+    if not out_p:
+        e = np.zeros(0, dtype=np.int64)
+        return e, e, np.zeros(0)
+    return np.concatenate(out_p), np.concatenate(out_c), np.concatenate(out_s)
 
 
 def tangent_frames(c):

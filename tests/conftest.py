@@ -90,6 +90,17 @@ def fitted_solid(path, **settings):
     return solid
 
 
+# pytest-xdist: a module's tests run on one worker (its kernels compile once there), and the two
+# modules that fit every corpus file share one worker and so one set of fits (``fitted_solid``).
+SHARED_FITS = {"test_reconstruction.py", "test_reconstruction_unseen.py"}
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        name = item.path.name
+        item.add_marker(pytest.mark.xdist_group("corpus-fits" if name in SHARED_FITS else name))
+
+
 @pytest.fixture
 def rgb():
     """The llvm_ad_rgb variant with this project's plugins registered."""
