@@ -209,20 +209,16 @@ class _NormalEquations:
     solved by Jacobi-preconditioned conjugate gradients."""
 
     def __init__(self, rows, cols, vals, m, n, damp):
-        from scipy.sparse import csr_matrix
-        # CSR products (scipy, in C): the conjugate gradients' matrix products were a third of
-        # a fit as numpy gathers and bincounts (measured)
-        self.a = csr_matrix((vals, (rows, cols)), shape=(m, n))
-        self.at = self.a.T.tocsr()
-        self.n = n
+        self.rows, self.cols, self.vals, self.m, self.n = rows, cols, vals, m, n
         self.damp2 = damp * damp
         self.diag = np.bincount(cols, vals * vals, minlength=n) + self.damp2
 
     def apply(self, x):
-        return self.at @ (self.a @ x) + self.damp2 * x
+        ax = np.bincount(self.rows, self.vals * x[self.cols], minlength=self.m)
+        return np.bincount(self.cols, self.vals * ax[self.rows], minlength=self.n) + self.damp2 * x
 
     def rmatvec(self, b):
-        return self.at @ b
+        return np.bincount(self.cols, self.vals * b[self.rows], minlength=self.n)
 
     def solve(self, y, iters=150, tol=1e-6):
         x = np.zeros(self.n)

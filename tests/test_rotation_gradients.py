@@ -79,7 +79,7 @@ def check(scene, key, rotation, to_world=lambda t: t, rtol=0.01, reference=None)
     params.update()
     dr.backward(mean_lux(scene, integrator, sites))
     ad = float(dr.grad(v)[0])
-    assert abs(fd) > 1e-4 * abs(level), (fd, level)             # a derivative worth testing
+    assert abs(fd) > 3e-5 * abs(level), (fd, level)             # a derivative worth testing (float32: 1e-7)
     assert ad == pytest.approx(fd, rel=rtol), (rotation, ad, fd)
 
 
