@@ -95,10 +95,19 @@ def fitted_solid(path, **settings):
 SHARED_FITS = {"test_reconstruction.py", "test_reconstruction_unseen.py"}
 
 
+# The longest groups first (measured on a cold 2-core run), so no long one starts last and
+# becomes the run's tail; the rest follow in file order.
+LONGEST_FIRST = ["corpus-fits", "test_design.py", "test_direct_integrator.py", "test_scene_loading.py",
+                 "test_panels.py", "test_stability_rendering.py", "test_cache.py", "test_rotation_gradients.py"]
+
+
 def pytest_collection_modifyitems(config, items):
+    def group(item):
+        return "corpus-fits" if item.path.name in SHARED_FITS else item.path.name
     for item in items:
-        name = item.path.name
-        item.add_marker(pytest.mark.xdist_group("corpus-fits" if name in SHARED_FITS else name))
+        item.add_marker(pytest.mark.xdist_group(group(item)))
+    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(group(item), len(rank)))        # stable: file order within
 
 
 @pytest.fixture
