@@ -95,10 +95,23 @@ def fitted_solid(path, **settings):
 SHARED_FITS = {"test_reconstruction.py", "test_reconstruction_unseen.py"}
 
 
-# The longest groups first (measured on a cold 2-core run), so no long one starts last and
-# becomes the run's tail; the rest follow in file order.
-LONGEST_FIRST = ["corpus-fits", "test_design.py", "test_direct_integrator.py", "test_scene_loading.py",
-                 "test_panels.py", "test_stability_rendering.py", "test_cache.py", "test_rotation_gradients.py"]
+# The tests kept above ~20 s on a cold 2-core machine (.ci/run's --durations lists them): each is
+# the smallest case that shows its property (a corpus file's fit, a design that must meet its
+# target, a comparison with Monte Carlo at its noise level). ``pytest -m "not slow"`` skips them.
+SLOW = {
+    "test_reconstruction.py::test_reproduces_measured_directions_and_flux[" + name + "]"
+    for name in ("eulumdat-rs__OutdoorRoadway_IES_OS_8988-2022_03_AM01_60W_4000K.ies",
+                 "eulumdat-rs__Preliminar_Interlab_IPT_fotometria_1.ies", "iesviewer360__LTD0110301.ies",
+                 "iesviewer360__LDP0109501.ies")
+} | {
+    "test_design.py::test_objective_gradients_match_central_differences_in_the_office[llvm_ad_spectral]",
+    "test_design.py::test_objective_gradients_match_central_differences_in_the_office[llvm_ad_rgb]",
+    "test_design.py::test_office_design_meets_en12464_with_less_flux_than_the_baseline",
+    "test_design.py::test_an_infeasible_street_target_is_reported_with_the_best_compromise",
+    "test_direct_integrator.py::test_agrees_with_monte_carlo_on_every_scene[office_panels.xml]",
+    "test_direct_integrator.py::test_agrees_with_monte_carlo_on_every_scene[tube_photometric.xml]",
+    "test_direct_integrator.py::test_agrees_with_monte_carlo_on_every_scene[tube_lambert.xml]",
+}
 
 
 def pytest_collection_modifyitems(config, items):
@@ -106,8 +119,8 @@ def pytest_collection_modifyitems(config, items):
         return "corpus-fits" if item.path.name in SHARED_FITS else item.path.name
     for item in items:
         item.add_marker(pytest.mark.xdist_group(group(item)))
-    rank = {name: i for i, name in enumerate(LONGEST_FIRST)}
-    items.sort(key=lambda item: rank.get(group(item), len(rank)))        # stable: file order within
+        if f"{item.path.name}::{item.name}" in SLOW:
+            item.add_marker(pytest.mark.slow)
 
 
 @pytest.fixture

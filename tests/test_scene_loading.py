@@ -19,12 +19,12 @@ from emitters.illuminance import compute
 HERE = os.path.dirname(os.path.abspath(__file__))
 TIMEOUT_S = 300
 # Each property at the smallest N that shows it: 2, 3 and 8 luminaires of one and of four files
-# race for the fits; 64 points of one file; mixed kinds (areas and tubes are traced one by one,
-# so a large mixed scene only costs compile time) at 24, eight of each; a real lighting scene's
+# race for the fits (mixed: points, areas and tubes; areas and tubes are traced one by one, so a
+# larger mixed scene only adds compile time); 64 points of one file; a real lighting scene's
 # count once (256 points of four files, which photometric_direct walks as one gathered loop), and
 # as one photometric_array at 64, its tree built at first use.
 CASES = [(n, files, kinds) for kinds, files in (("point", 1), ("point", 4), ("mixed", 4)) for n in (2, 3, 8)]
-CASES += [(64, 1, "point"), (24, 4, "mixed"), (256, 4, "point"), (64, 4, "array")]
+CASES += [(64, 1, "point"), (256, 4, "point"), (64, 4, "array")]
 
 
 @pytest.mark.parametrize("n,files,kinds", CASES)
@@ -32,7 +32,7 @@ def test_parallel_loading_cold_and_warm_equals_serial(n, files, kinds):
     """A fresh process (cold: no solid fitted yet), killed after TIMEOUT_S: loads with parallel
     loading as dict and as XML (one cold, one warm), and each renders the image that
     parallel=False gives."""
-    first = "xml" if n in (3, 24, 64) else "dict"
+    first = "xml" if n in (3, 64) else "dict"
     cmd = [sys.executable, os.path.join(HERE, "_loading.py"), "--n", str(n), "--files", str(files),
            "--kinds", kinds, "--first", first]
     try:
