@@ -51,6 +51,24 @@ def checked_scale(emitter, plugin, keys, name="scale"):
     setattr(emitter, "accepted_" + name, values.astype(np.float32))
 
 
+def checked_emission(emitter, plugin, keys, name):
+    """A luminaire's colour (``intensity`` or ``radiance``) after an edit through
+    ``mi.traverse``: refused when a channel or wavelength is negative, naming plugin and
+    parameter."""
+    import drjit as dr
+    import mitsuba as mi
+    texture = getattr(emitter, name, None)
+    if texture is None or (keys and not any(k == name or k.startswith(name + ".") for k in keys)):
+        return
+    si = dr.zeros(mi.SurfaceInteraction3f, 95 if mi.is_spectral else 1)
+    if mi.is_spectral:
+        lam = np.linspace(360.0, 830.0, 95)
+        si.wavelengths = type(si.wavelengths)(*[mi.Float(lam)] * dr.size_v(si.wavelengths))
+    low = float(np.min(np.array(dr.detach(texture.eval(si)))))
+    if not low >= 0.0:
+        raise plugin_error(plugin, name, f"must be ≥ 0, got {low:g}")
+
+
 def plugin_error(plugin, parameter, problem):
     """The error of a bad plugin parameter, naming both, as Mitsuba's own plugins do."""
     return photometry.PhotometryError(f"{plugin}: parameter '{parameter}' {problem}")
@@ -119,7 +137,16 @@ def subdivision_settings(props, plugin, threshold_sr=0.02, depth=20, splits=None
 
 def constant_texture(emitter, plugin, props, name):
     """An emissive colour or spectrum; a spatially varying texture is refused at load (a
-    luminaire's emission is the file's, uniform over its surface)."""
+    luminaire's emission is the file's, uniform over its surface), and so is a negative value or
+    colour component (read from the property itself: no Dr.Jit evaluation while loading)."""
+    if name in props:
+        raw = props.get(name)
+        try:
+            low = min(float(v) for v in (raw if hasattr(raw, "__len__") else [raw]))
+        except (TypeError, ValueError):
+            low = None                      # a spectrum or texture plugin: checked when edited
+        if low is not None and not low >= 0.0:
+            raise plugin_error(plugin, name, f"must be ≥ 0, got {low:g}")
     texture = props.get_emissive_texture(name, 1.0)
     if texture.is_spatially_varying():
         raise plugin_error(plugin, name, "must be a constant colour or spectrum, not a spatially varying texture")

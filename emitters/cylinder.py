@@ -50,7 +50,7 @@ PARAMETERS = ("filename", "radiance", "intensity", "raw_intensity", "scale", "ti
 
 
 def define(mi, dr):
-    from .common import (checked_scale, checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
+    from .common import (checked_emission, checked_scale, checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
                          offset_origin, opaque_rows, plugin_error, put_emission, recheck_after_edit,
                          reconstruction_settings, reload_file, renamed, shares_luminaire, spectral_tools,
                          subdivision_settings, to_frame)
@@ -529,6 +529,8 @@ def define(mi, dr):
 
         def parameters_changed(self, keys):
             checked_scale(self, PLUGIN, keys)
+            checked_emission(self, PLUGIN, keys, "intensity")
+            checked_emission(self, PLUGIN, keys, "radiance")
             reload_file(self, PLUGIN, keys)
             if not keys or "parent" in keys:
                 recheck_after_edit(self)

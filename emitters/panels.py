@@ -128,7 +128,7 @@ def check_layout(vertices, faces, uv, where):
 def define(mi, dr):
     import types
 
-    from .common import (checked_scale, checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
+    from .common import (checked_emission, checked_scale, checked_at_first_use, choice, color_norm, direction_sample, from_frame, load_emission,
                          offset_origin, plugin_error, put_emission, recheck_after_edit, reload_file,
                          shares_luminaire, spectral_tools, subdivision_settings, texture_luminance, to_frame)
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
@@ -542,6 +542,8 @@ def define(mi, dr):
 
         def parameters_changed(self, keys):
             checked_scale(self, PLUGIN, keys)
+            checked_emission(self, PLUGIN, keys, "intensity")
+            checked_emission(self, PLUGIN, keys, "radiance")
             reload_file(self, PLUGIN, keys)
             recheck_after_edit(self)
             self.color_norm = color_norm(mi, dr, self)

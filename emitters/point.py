@@ -42,7 +42,7 @@ PARAMETERS = ("filename", "intensity", "raw_intensity", "scale", "tilt_deg", "le
 
 
 def define(mi, dr):
-    from .common import (checked_scale, color_norm, constant_texture, direction_sample, frame_of, from_frame, intensity_key,
+    from .common import (checked_emission, checked_scale, color_norm, constant_texture, direction_sample, frame_of, from_frame, intensity_key,
                          luminaire, number, put_filename, reconstruction_settings, reload_file,
                          shares_luminaire, spectral_tools, to_frame)
 
@@ -194,6 +194,7 @@ def define(mi, dr):
 
         def parameters_changed(self, keys):
             checked_scale(self, PLUGIN, keys)
+            checked_emission(self, PLUGIN, keys, "intensity")
             reload_file(self, PLUGIN, keys)
             self.color_norm = color_norm(mi, dr, self)
             if not keys or "to_world" in keys:

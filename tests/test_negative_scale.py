@@ -87,3 +87,25 @@ def test_a_negative_scale_is_refused_through_traverse_and_the_luminaire_stays(pl
 def test_a_negative_panel_dimming_is_refused_when_built():
     with pytest.raises(Exception, match=r"photometric_panels.*dimming"):
         floor_lux(mi.load_dict({"type": "scene", "floor": {"type": "rectangle"}, "lamps": panels(1.0, dimming="1 -0.5")}))
+
+
+@pytest.mark.parametrize("plugin,emission", [
+    ("photometric_point", {"intensity": -2.0}),
+    ("photometric_point", {"intensity": {"type": "rgb", "value": [1.0, -0.5, 1.0]}}),
+    ("photometric_area", {"radiance": -1.0}),
+    ("photometric_cylinder", {"radiance": {"type": "rgb", "value": [-1.0, 1.0, 1.0]}}),
+])
+def test_a_negative_colour_is_refused_when_built(plugin, emission):
+    lamp = dict({"type": plugin}, **emission) if plugin == "photometric_point" else \
+        {"type": "rectangle" if plugin == "photometric_area" else "cylinder", "emitter": dict({"type": plugin}, **emission)}
+    name = next(iter(emission))
+    with pytest.raises(Exception, match=rf"{plugin}: parameter '{name}' must be ≥ 0"):
+        mi.load_dict({"type": "scene", "lamp": lamp})
+
+
+def test_a_negative_intensity_is_refused_through_traverse():
+    scene = mi.load_dict({"type": "scene", "lamp": {"type": "photometric_point", "intensity": 2.0}})
+    params = mi.traverse(scene)
+    params["lamp.intensity.value"] = -3.0
+    with pytest.raises(Exception, match=r"photometric_point: parameter 'intensity' must be ≥ 0, got -3"):
+        params.update()
