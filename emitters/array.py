@@ -41,7 +41,8 @@ PARAMETERS = ("selection", "cluster")          # what the docstring lists (the C
 
 
 def define(mi, dr):
-    from .common import choice, direction_sample, from_frame, plugin_error, spectral_tools, texture_luminance, to_frame
+    from .common import (choice, direction_sample, from_frame, plugin_error, spectral_tools, texture_arrays,
+                         texture_luminance, to_frame)
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
     from photometry.solid import stack_octahedral
 
@@ -225,7 +226,7 @@ def define(mi, dr):
             """Whether a member's pose, scale or colour carries a gradient (then photometric_direct
             walks the members one by one, each differentiable through its own parameters)."""
             return dr.grad_enabled(self.position, *self.rows, self.factor) or any(
-                dr.grad_enabled(v) for em in self.members for v in _texture_values(em.intensity))
+                dr.grad_enabled(v) for em in self.members for v in texture_arrays(mi, dr, em.intensity))
 
         def walk_member(self, it, index, active=True):
             """Member ``index``'s position, unit direction to it from ``it``, squared distance and
@@ -391,9 +392,6 @@ def define(mi, dr):
 
         def to_string(self):
             return f"PhotometricArray[members={len(self.members)}, kinds={len(self.kinds)}, selection={self.selection}]"
-
-    def _texture_values(texture):
-        return [v for _, v in mi.traverse(texture).items() if dr.is_array_v(v)]
 
     def _select(mask, a, b):
         # RGB variants' wavelengths are an empty Color0f, which select does not take

@@ -32,6 +32,11 @@ def spectral_tools(mi, dr):
     return shifted
 
 
+def texture_arrays(mi, dr, texture):
+    """The Dr.Jit arrays among a texture's parameters (what a gradient could be enabled on)."""
+    return [v for _, v in mi.traverse(texture).items() if dr.is_array_v(v)]
+
+
 def checked_scale(emitter, plugin, keys, name="scale"):
     """A luminaire's ``scale`` after an edit through ``mi.traverse``: refused when negative (a
     luminaire emits no negative light), naming plugin and parameter; the last accepted value is
@@ -218,9 +223,10 @@ def load_emission(emitter, props, plugin, settings=None):
     if "to_world" in props:
         raise plugin_error(plugin, "to_world", "is not allowed: the luminaire takes its placement from its shape "
                                                "(set to_world on the shape)")
-    emitter.scale = mi.Float(number(props, plugin, "scale", 1.0, low=0.0))
+    scale = number(props, plugin, "scale", 1.0, low=0.0)
+    emitter.scale = mi.Float(scale)
     dr.make_opaque(emitter.scale)
-    emitter.accepted_scale = np.array([number(props, plugin, "scale", 1.0, low=0.0)], dtype=np.float32)
+    emitter.accepted_scale = np.array([scale], dtype=np.float32)
     emitter.filename = props.get("filename", "")
     emitter.grazing_cos = number(props, plugin, "grazing_cos", 0.01, float, 0.0, 1.0, low_open=True)
     emitter.raw_intensity = bool(props.get("raw_intensity", False))

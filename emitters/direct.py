@@ -52,7 +52,7 @@ GATHER_POINTS = 8           # from this many separate point luminaires on, they 
 
 
 def define(mi, dr):
-    from .common import choice, number, renamed, subdivision_settings
+    from .common import choice, number, renamed, subdivision_settings, texture_arrays
     from .subdivision import PlanarSource, disk_coverage, projected_solid_angle
 
     def check(settings):
@@ -63,7 +63,7 @@ def define(mi, dr):
 
     def point_differentiable(em):
         return dr.grad_enabled(em.position, *em.rows, em.scale) or any(
-            dr.grad_enabled(v) for _, v in mi.traverse(em.intensity).items() if dr.is_array_v(v))
+            dr.grad_enabled(v) for v in texture_arrays(mi, dr, em.intensity))
 
     class PlanarLeaves:
         """The leaves of a rectangle or disk seen from receivers ``si``."""

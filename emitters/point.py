@@ -55,14 +55,15 @@ def define(mi, dr):
             super().__init__(props)
             self.m_flags = mi.EmitterFlags.DeltaPosition
             self.intensity = constant_texture(self, PLUGIN, props, "intensity")
-            self.scale = mi.Float(number(props, PLUGIN, "scale", 1.0, low=0.0))
+            scale = number(props, PLUGIN, "scale", 1.0, low=0.0)
+            self.scale = mi.Float(scale)
             self.filename = props.get("filename", "")
             self.luminaire = luminaire(self.filename, props, reconstruction_settings(props, PLUGIN), emitter=self) \
                 if self.filename else None
             self.raw_intensity = bool(props.get("raw_intensity", False))
             self.color_norm = color_norm(mi, dr, self, intensity_key(props))
             dr.make_opaque(self.scale)
-            self.accepted_scale = np.array([number(props, PLUGIN, "scale", 1.0, low=0.0)], dtype=np.float32)
+            self.accepted_scale = np.array([scale], dtype=np.float32)
             self.to_world = TRANSFORM(self.world_transform())
             self._update_frame()
 

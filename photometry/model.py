@@ -280,6 +280,7 @@ class Photometry:
 
     def info(self):
         """A JSON-ready summary (what ``photometric info --json`` prints)."""
+        zonal = self.flux()
         return {
             "path": self.path,
             "format": self.format,
@@ -292,10 +293,9 @@ class Photometry:
             "multiplier": self.multiplier,
             "tilt": self.tilt,
             "lumens_rated": self.lumens_rated,
-            "lumens_integrated": round(self.flux(), 4),
+            "lumens_integrated": round(zonal, 4),
             # light output ratio: the luminaire's (zonal) lumens over its lamps' rated lumens
-            "light_output_ratio": (round(self.flux() / self.lumens_rated, 5)
-                                   if self.lumens_rated else None),
+            "light_output_ratio": round(zonal / self.lumens_rated, 5) if self.lumens_rated else None,
             "light_output_ratio_stated": self._stated_lor(),
             "lumens_trapezoid": round(self.flux("trapezoid"), 4),
             "max_candela": round(self.max_candela, 4),
