@@ -21,6 +21,8 @@ d = FRAME[type] @ u:
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 
 FRAME = {
@@ -176,6 +178,40 @@ class Photometry:
             inner = np.trapezoid(self.candela * np.sin(t)[None, :], t, axis=1)
             return float(np.trapezoid(inner, p) if len(p) > 1 else 2 * np.pi * inner[0])
         raise ValueError(f"unknown flux method {method!r} (expected 'zonal' or 'trapezoid')")
+
+    def quadrature(self, theta_step_deg=0.5, phi_step_deg=1.0, order=3, rotational=False):
+        """Nodes and solid angles (sr) over the measured range, in the luminaire frame:
+        Gauss–Legendre in θ (weight sin θ) and in φ on every interval between measured
+        rings and planes, split into pieces of at most ``max_step_deg``. The bilinear model is
+        linear in θ and in φ within a cell, so it is integrated exactly whatever the step; a
+        smooth solid is integrated to the step's accuracy. (A rule in cos θ with uniform steps
+        puts its first ring 3° from the pole and misses a narrow beam's flux by a percent.)
+        ``rotational``: for a function of θ alone, one φ node (φ = 0, weight 2π)."""
+        x, w = np.polynomial.legendre.leggauss(order)
+
+        def nodes(breaks, max_step_deg):
+            breaks = np.radians(np.unique(breaks))
+            lo, hi = breaks[:-1], breaks[1:]
+            pieces = np.maximum(np.ceil((hi - lo) / math.radians(max_step_deg) - 1e-9), 1).astype(int)
+            lo = np.repeat(lo + 0.0, pieces) + (np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)) \
+                * np.repeat((hi - lo) / pieces, pieces)
+            half = 0.5 * np.repeat((hi - breaks[:-1]) / pieces, pieces)
+            t = (lo + half)[:, None] + half[:, None] * x[None, :]
+            return t.ravel(), (half[:, None] * w[None, :]).ravel()
+
+        theta, w_theta = nodes(self.theta_deg, theta_step_deg)
+        w_theta = w_theta * np.sin(theta)
+        if rotational:
+            breaks = None
+        elif len(self.phi_deg) == 1 or self.full_azimuth:
+            breaks = np.concatenate([np.mod(self.phi_deg, 360.0), [0.0, 360.0]]) if len(self.phi_deg) > 1 \
+                else np.array([0.0, 360.0])
+        else:
+            breaks = self.phi_deg
+        phi, w_phi = (np.zeros(1), np.full(1, 2 * np.pi)) if breaks is None else nodes(breaks, phi_step_deg)
+        T, P = np.meshgrid(theta, phi, indexing="ij")
+        u = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1).reshape(-1, 3)
+        return u @ self.frame.T, (w_theta[:, None] * w_phi[None, :]).ravel()
 
     def flux_above_horizon(self):
         """Zonal flux (lm) emitted above the luminaire's horizontal plane (local z < 0,

@@ -77,14 +77,33 @@ class Level:
     stats: dict = field(default_factory=dict)
 
 
+def _lit_rings(candela):
+    """First and last γ (V) ring of the range the solid covers: the measured range less the
+    rings at its ends on which every plane is zero, keeping the zero ring next to the light
+    (the bilinear model falls to zero there). The trimmed range carries the same zonal flux
+    and the same bilinear model, but kernels no longer have to hold a zero over it: a narrow
+    beam's kernels ring by a fraction of a percent of the peak, which over a zero hemisphere
+    clamped at zero is a percent of the flux."""
+    n = candela.shape[1]
+    lit = np.nonzero(np.any(candela != 0.0, axis=0))[0]
+    if len(lit) == 0 or n < 2:
+        return 0, n - 1
+    j0, j1 = max(int(lit[0]) - 1, 0), min(int(lit[-1]) + 1, n - 1)
+    if j1 - j0 < 1:
+        j0, j1 = max(j1 - 1, 0), min(j0 + 1, n - 1)
+    return j0, j1
+
+
 class Domain:
-    """Coverage (the measured θ/φ range) and symmetry folding of one photometry."""
+    """Coverage (the measured θ/φ range, less its unlit end rings: ``_lit_rings``) and symmetry
+    folding of one photometry."""
 
     def __init__(self, model, symmetry=None):
         self.symmetry = model.symmetry if symmetry is None else symmetry
         self.mirrors, self.rotational = SYMMETRIES.get(self.symmetry, ((), False))
         th, ph = np.radians(model.theta_deg), np.radians(model.phi_deg)
-        self.theta0, self.theta1 = float(th[0]), float(th[-1])
+        j0, j1 = _lit_rings(model.candela)
+        self.theta0, self.theta1 = float(th[j0]), float(th[j1])
         self.full_azimuth = bool(model.full_azimuth)
         self.phi0, self.phi1 = float(ph[0]), float(ph[-1])
         self.order = 2 ** len(self.mirrors) if not self.rotational else 1
@@ -271,11 +290,17 @@ class Fitter:
         order = np.argsort(first)
         self.nodes, self.node_values = u[first[order]], mean[order]
 
-    def bilinear_flux(self, n_theta=360, n_phi=720):
-        """Flux of the followed model (``sample``; midpoint rule in cos θ and φ over its range)."""
-        from .solid import _covered_quadrature
-        u, w = _covered_quadrature(self.model, n_theta, n_phi)
-        return float(self.sample(u @ self.model.frame).sum() * w)
+    def bilinear_flux(self):
+        """Flux of the followed model (``sample``) over its range."""
+        u, w = self.quadrature()
+        return float(self.sample(u) @ w)
+
+    def quadrature(self):
+        """Canonical nodes and solid angles that integrate the followed model (``sample``)
+        over the measured range: the bilinear model exactly, its flux reconciliation closely."""
+        m = self.model
+        u, w = m.quadrature(theta_step_deg=1.0, phi_step_deg=2.0, order=2, rotational=len(m.phi_deg) == 1)
+        return u @ m.frame, w
 
     def bilinear(self, u):
         """Bilinear pre-interpolation of the measured grid at canonical unit vectors."""
@@ -313,7 +338,7 @@ class Fitter:
         difference is spread evenly in candela, which keeps the largest deviation least)."""
         return f * self.peak / (np.maximum(f, 0.0) + self.SHARE_FLOOR * self.peak)
 
-    def reconcile_flux(self, n_theta=360, n_phi=720):
+    def reconcile_flux(self):
         """Make the followed model carry the zonal flux. On coarse grids the bilinear model's
         flux differs from the zonal sum the solid must keep (quadrature error, up to 3.6 %
         on 22.5° steps); fitting the kernels to the bilinear model under a flux constraint
@@ -322,16 +347,14 @@ class Fitter:
         ``_share``, so the measured directions stay exact and the deviation from the
         bilinear model is spread as thin as it can be. Returns the largest deviation it
         makes, as a fraction of the peak."""
-        from .solid import _covered_quadrature
         self.flux_correction = 0.0
         if self.peak <= 0 or self.flux_target <= 0:
             return 0.0
-        u, w = _covered_quadrature(self.model, n_theta, n_phi)
-        u = u @ self.model.frame
+        u, w = self.quadrature()
         f = self.bilinear(u)
         shape = self._bubble(u) * self._share(f)
-        removable = float(shape.sum() * w)
-        gap = float(f.sum() * w) - self.flux_target
+        removable = float(shape @ w)
+        gap = float(f @ w) - self.flux_target
         if removable <= 0 or abs(gap) <= 1e-6 * self.flux_target:
             return 0.0
         self.flux_correction = gap / removable
@@ -434,6 +457,8 @@ def _thin(points, spacing):
 
 
 PRE_DENSITY = 2.0 * math.sqrt(2.0)
+# A kernel too weak to matter at the peak still counts where it holds a dark zone's flux.
+PRUNE_FLUX = 1e-5
 
 
 def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tolerance=0.015, reconcile=True,
@@ -577,7 +602,7 @@ def _fit_lsq_once(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_we
         target = fitter.flux_target - flux
         x = _constrained_lsq(rows, cols, vals, rhs, n, damp, coef=coef, target=target)
         # Kernels that carry almost nothing are dropped and the rest refitted (memory).
-        small = np.abs(x) < prune_weight * peak
+        small = (np.abs(x) < prune_weight * peak) & (np.abs(x) * coef < PRUNE_FLUX * fitter.flux_target)
         if ell > 0 and np.any(small) and not np.all(small):
             big = ~small
             remap = np.cumsum(big) - 1

@@ -1,6 +1,7 @@
 """Synthetic IES files of the classes of real files that broke the reconstruction on files it
 had never seen (identical planes written the long way, constant intensity, narrow LED beams,
-coarse rotational grids, 45°-spaced planes, coarse Type A/B grids). Each returns the text of
+coarse rotational grids, 45°-spaced planes, coarse Type A/B grids, narrow LED downlights on 1°
+steps with a shoulder and a zero or dim tail). Each returns the text of
 a file; ``write(tmp_path)`` writes them all."""
 
 import numpy as np
@@ -40,6 +41,21 @@ def led_beam(fwhm_deg):
     return format_ies(gamma, [0.0], [cd], keywords={"LUMINAIRE": f"LED beam FWHM {fwhm_deg:g}"})
 
 
+def led_downlight(beam_deg, field_deg, shoulder, tail):
+    """The issue-25 class: 1° steps, a beam of the given beam (50 %) and field (10 %) angles at
+    34 kcd on a shoulder of ``shoulder`` × peak out to 60°, falling to zero at 90° (peak about
+    50–190 × the mean intensity). ``tail``: "zero" writes γ on to 180° as zeros, "dim" as
+    0.5 cd (a backlight at the limit of measurement), None stops at 90°."""
+    gamma = np.arange(0.0, 90.1 if tail is None else 180.1, 1.0)
+    steep = np.log(9.0) / np.log(field_deg / beam_deg)
+    beam = 34000.0 / (1.0 + (gamma / (0.5 * beam_deg)) ** steep)
+    fall = np.where(gamma <= 60.0, 1.0, 0.5 + 0.5 * np.cos(np.clip(_rad(gamma - 60.0) * 6.0, 0.0, np.pi)))
+    cd = np.maximum(beam, shoulder * 34000.0 * fall)
+    cd = np.where(gamma >= 90.0, 0.5 if tail == "dim" else 0.0, cd)
+    return format_ies(gamma, [0.0], [cd], keywords={"LUMINAIRE": f"LED downlight {beam_deg:g}/{field_deg:g}, "
+                                                                  f"tail {tail}"})
+
+
 def coarse_rotational():
     """19 × 1: 10° steps over the whole sphere."""
     gamma = np.arange(0.0, 180.1, 10.0)
@@ -73,6 +89,11 @@ CLASSES = {
     "led_fwhm10": lambda: led_beam(10.0),
     "led_fwhm15": lambda: led_beam(15.0),
     "led_fwhm20": lambda: led_beam(20.0),
+    "led_14_32_shoulder18_zero": lambda: led_downlight(14.0, 32.0, 0.018, "zero"),
+    "led_10_24_shoulder05_zero": lambda: led_downlight(10.0, 24.0, 0.005, "zero"),
+    "led_8_20_shoulder05_dim": lambda: led_downlight(8.0, 20.0, 0.005, "dim"),
+    "led_8_20_shoulder18_none": lambda: led_downlight(8.0, 20.0, 0.018, None),
+    "led_20_40_shoulder50_zero": lambda: led_downlight(20.0, 40.0, 0.05, "zero"),
     "coarse_rotational_19x1": coarse_rotational,
     "planes_45deg": planes_45,
     "coarse_type_b": coarse_type_b,

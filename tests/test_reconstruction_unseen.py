@@ -15,7 +15,7 @@ from _classes import CLASSES, write
 from conftest import fitted_solid, needs_real, real_files, real_path
 
 ROTATIONAL = {"planes_0_360", "planes_0_90", "constant_2x2", "constant_73x37", "led_fwhm10", "led_fwhm15",
-              "led_fwhm20", "coarse_rotational_19x1"}
+              "led_fwhm20", "coarse_rotational_19x1"} | {name for name in CLASSES if name.startswith("led_")}
 
 
 @pytest.fixture(scope="module")
@@ -59,6 +59,7 @@ def test_class_meets_every_promise(files, name):
     check(solid, info)
     assert solid.domain.rotational == (name in ROTATIONAL)
     assert photometry.load(files[name]).info()["symmetry_detected"] == info["symmetry_fitted"]
+    assert solid.fit_warnings == []
 
 
 @pytest.mark.parametrize("name", ["constant_2x2", "constant_73x37"])
