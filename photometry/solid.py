@@ -34,10 +34,36 @@ def _canonical_drjit(frame, d):
 
 
 def _octahedral_texture(table, Texture2f, TensorXf):
+    """A bilinear, edge-clamped texture of an (h, w) table or an (h, w, channels) one."""
     import drjit as dr
-    h, w = table.shape
-    return Texture2f(TensorXf(table.astype(np.float32).reshape(h, w, 1)), filter_mode=dr.FilterMode.Linear,
+    table = table.astype(np.float32)
+    h, w = table.shape[:2]
+    return Texture2f(TensorXf(table.reshape(h, w, -1)), filter_mode=dr.FilterMode.Linear,
                      wrap_mode=dr.WrapMode.Clamp)
+
+
+def _table_value(dr, tex, pos, active=True):
+    """A baked table's bilinear value at ``pos``. Where the position carries gradients (a pose
+    being differentiated), its derivative is the slope of the table across one texel centred on
+    the position (two more lookups per axis) instead of the bilinear cell's own: that slope is
+    constant across a cell and jumps at its edges, which left rotation gradients 1.5-6 % off
+    (issue 25); the centred slope is continuous and follows the kernel solid's to second order
+    in the texel size. The value stays the bilinear one: renders and their lux do not change."""
+    if not dr.grad_enabled(pos):
+        return tex.eval(pos, active)[0]
+    p = dr.detach(pos)
+    value = tex.eval(p, active)[0]
+    hx, hy = 0.5 / tex.shape[1], 0.5 / tex.shape[0]
+    Pos = type(pos)
+    gx = (tex.eval(Pos(p.x + hx, p.y), active)[0] - tex.eval(Pos(p.x - hx, p.y), active)[0]) / (2.0 * hx)
+    gy = (tex.eval(Pos(p.x, p.y + hy), active)[0] - tex.eval(Pos(p.x, p.y - hy), active)[0]) / (2.0 * hy)
+    return value + gx * (pos.x - p.x) + gy * (pos.y - p.y)
+
+
+def _gradient_textures(table, Texture2f, TensorXf):
+    """One single-channel texture per component of an (h, w, 3) gradient table (a three-channel
+    lookup inside ``prb``'s symbolic loop makes Dr.Jit 1.5 emit LLVM IR it cannot compile)."""
+    return [_octahedral_texture(table[..., k], Texture2f, TensorXf) for k in range(3)]
 
 
 def _in_cos_range(dr, u, lo, hi):
@@ -266,24 +292,6 @@ def evaluate_many(solid, dirs):
     return out
 
 
-def _covered_quadrature(model, n_theta=720, n_phi=1440):
-    """Midpoint nodes in (cos θ, φ) of the canonical sphere, restricted to the measured range,
-    with their solid angles, in the luminaire frame."""
-    th = np.radians(model.theta_deg)
-    c0, c1 = math.cos(th[0]), math.cos(th[-1])
-    ph = np.radians(model.phi_deg)
-    p0, p1 = (0.0, 2 * math.pi) if model.full_azimuth else (float(ph[0]), float(ph[-1]))
-    if len(ph) == 1 and not model.full_azimuth:
-        p0, p1 = 0.0, 2 * math.pi
-    cz = c0 + (np.arange(n_theta) + 0.5) / n_theta * (c1 - c0)
-    phi = p0 + (np.arange(n_phi) + 0.5) / n_phi * (p1 - p0)
-    CZ, PH = np.meshgrid(cz, phi, indexing="ij")
-    s = np.sqrt(np.maximum(1.0 - CZ ** 2, 0.0))
-    u = np.stack([s * np.cos(PH), s * np.sin(PH), CZ], -1).reshape(-1, 3)
-    weight = abs(c0 - c1) * (p1 - p0) / (n_theta * n_phi)
-    return u @ model.frame.T, weight
-
-
 def solid_info(solid, n_random=100_000, seed=0):
     """Measured quality of a reconstructed solid against its file, all relative to the file's
     peak candela: the largest error at the measured directions; the deviation from the
@@ -302,9 +310,9 @@ def solid_info(solid, n_random=100_000, seed=0):
     d = d[solid.domain.covered(d @ model.frame)][:n_random]
     value = evaluate_many(solid, d)
     deviation = np.abs(value - model.evaluate(d)) / peak
-    quad, weight = _covered_quadrature(model)
+    quad, weight = model.quadrature(rotational=solid.domain.rotational and solid.mode == "kernel")
     at_quad = evaluate_many(solid, quad)
-    flux = float(at_quad.sum() * weight)
+    flux = float(at_quad @ weight)
     zonal = model.flux()
     base = getattr(solid, "solid", solid)
     return {
@@ -366,6 +374,37 @@ def _bake_values(solid, u):
     return out
 
 
+def _bake_gradients(solid, u):
+    """The tangential gradient ∇I (cd per radian, in the luminaire frame) of the clamped kernel
+    sum at canonical directions u, by Dr.Jit's reverse mode (each lane's value depends on its
+    own direction only, so one backward pass of the sum gives every lane's gradient); (N, 3)."""
+    import drjit as dr
+    try:
+        from drjit.auto.ad import Array3f
+    except ImportError:  # pragma: no cover
+        return np.zeros((len(u), 3))
+    d = (u @ solid.frame.T).astype(np.float32)
+    out = np.empty((len(d), 3))
+    for start in range(0, len(d), 1 << 19):
+        chunk = d[start:start + (1 << 19)]
+        x = Array3f(chunk[:, 0], chunk[:, 1], chunk[:, 2])
+        dr.enable_grad(x)
+        dr.backward(dr.sum(solid.evaluate_drjit(x, force_covered=True)))
+        out[start:start + len(chunk)] = np.array(dr.grad(x)).T
+    return out
+
+
+def _gradient_value(dr, value, d, grad):
+    """``value`` whose derivative with respect to the direction ``d`` (any length) is the
+    baked tangential gradient ``grad`` (detached): the gradient of a bilinear table of values
+    is its cells' constant slopes, which jump at the cell edges and left rotation gradients
+    1.5-20 % off on narrow beams (issue 25); a table of the kernel sum's own gradient,
+    interpolated, follows it to second order in the texel size."""
+    n = d * dr.rsqrt(dr.squared_norm(d))
+    dn = n - dr.detach(n)
+    return value + dr.fma(grad[0], dn[0], dr.fma(grad[1], dn[1], grad[2] * dn[2]))
+
+
 def stack_octahedral(solids, budget=1 << 24):
     """The octahedral tables of baked solids in one texture (``StackedOctahedral``), so that
     luminaires of several files are read with one lookup; None when a solid has no octahedral
@@ -390,14 +429,18 @@ class StackedOctahedral:
     def __init__(self, solids, frame):
         self.frame = frame
         tables = [np.ones((2, 2)) if s is None else s.octahedral for s in solids]
+        grads = [np.zeros((2, 2, 3)) if s is None else s.octahedral_grad for s in solids]
         width = max(t.shape[0] for t in tables)
         rows = width + 2
         self.table = np.empty((len(tables) * rows, width), dtype=np.float32)
+        self.grad_table = np.empty((len(tables) * rows, width, 3), dtype=np.float32)
         params = {"x_scale": [], "y_offset": [], "y_scale": [], "cos_lo": [], "cos_hi": []}
         height = float(self.table.shape[0])
         for k, (s, t) in enumerate(zip(solids, tables)):
             m = t.shape[0]
             self.table[k * rows:(k + 1) * rows] = np.pad(t, ((1, rows - 1 - m), (0, width - m)), mode="edge")
+            self.grad_table[k * rows:(k + 1) * rows] = np.pad(grads[k], ((1, rows - 1 - m), (0, width - m), (0, 0)),
+                                                              mode="edge")
             params["x_scale"].append(m / width)
             params["y_offset"].append((k * rows + 1) / height)
             params["y_scale"].append(m / height)
@@ -419,11 +462,17 @@ class StackedOctahedral:
 
         def get(key):
             return dr.gather(Float, params[key], layer, active)
-        u = _canonical_drjit(self.frame, d)
+        grad = dr.grad_enabled(d)
+        u = _canonical_drjit(self.frame, dr.detach(d) if grad else d)
         px, py = unit_to_octahedral(u)
         x = dr.fma(px, 0.5, 0.5) * get("x_scale")
         y = dr.fma(dr.fma(py, 0.5, 0.5), get("y_scale"), get("y_offset"))
         value = tex.eval(Array2f(x, y), active)[0]
+        if grad:
+            key = ("gradient", Float)
+            if key not in self._device:
+                self._device[key] = _gradient_textures(self.grad_table, Texture2f, TensorXf)
+            value = _gradient_value(dr, value, d, [t.eval(Array2f(x, y), active)[0] for t in self._device[key]])
         return dr.select(_in_cos_range(dr, u, get("cos_lo"), get("cos_hi")), value, 0.0)
 
 
@@ -442,7 +491,7 @@ class BakedSolid:
         self.fit_time = solid.fit_time
         self._device = {}
         if tables is not None:            # from the reconstruction cache: no bake
-            self.table, self.octahedral = tables
+            self.table, self.octahedral, self.octahedral_grad = tables
             dom = self.domain
             self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
             return
@@ -459,7 +508,7 @@ class BakedSolid:
         self.table = table
         # Full-azimuth solids are also baked on an octahedral map, which Dr.Jit reads without
         # the two arctangents of (θ, φ) (measured: the lookup is most of a point light's cost).
-        self.octahedral = None
+        self.octahedral = self.octahedral_grad = None
         if dom.full_azimuth:
             # Twice the nodes a side (as fine as the (θ, φ) table everywhere), and an odd count:
             # the map folds |x| and |y| (kinks along the C0-C180 and C90-C270 planes, where files
@@ -473,6 +522,7 @@ class BakedSolid:
             thc = np.clip(th, dom.theta0, dom.theta1)
             ph = np.arctan2(d[:, 1], d[:, 0])
             self.octahedral = _bake_values(solid, sphere.unit(thc, ph)).reshape(m, m)
+            self.octahedral_grad = _bake_gradients(solid, sphere.unit(thc, ph)).reshape(m, m, 3).astype(np.float32)
             self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
 
     def flux(self):
@@ -480,7 +530,7 @@ class BakedSolid:
 
     @property
     def nbytes(self):
-        return 4 * (self.table.size + (0 if self.octahedral is None else self.octahedral.size))
+        return 4 * (self.table.size + (0 if self.octahedral is None else self.octahedral.size + self.octahedral_grad.size))
 
     @property
     def device_nbytes(self):
@@ -534,14 +584,35 @@ class BakedSolid:
         if key not in self._device:
             self._device[key] = _octahedral_texture(self.octahedral, Texture2f, TensorXf)
         tex = self._device[key]
-        u = self.solid._to_canonical_drjit(d)
+        grad = dr.grad_enabled(d)
+        u = self.solid._to_canonical_drjit(dr.detach(d) if grad else d)
         px, py = unit_to_octahedral(u)
-        value = tex.eval(Array2f(dr.fma(px, 0.5, 0.5), dr.fma(py, 0.5, 0.5)))[0]
+        pos = Array2f(dr.fma(px, 0.5, 0.5), dr.fma(py, 0.5, 0.5))
+        value = tex.eval(pos)[0]
+        if grad:
+            value = self._with_gradient(dr, value, d, lambda: [t.eval(pos)[0] for t in
+                                                                self._gradient_textures(Texture2f, TensorXf)])
         dom = self.domain
         if dom.theta0 <= 0.0 and dom.theta1 >= math.pi:
             return value
         lo, hi = self.cos_range
         return dr.select(_in_cos_range(dr, u, lo, hi), value, 0.0)
+
+    def _with_gradient(self, dr, value, d, baked_gradient):
+        """The table's ``value`` (detached) with the derivative with respect to d of the kernel
+        solid itself where a kernel evaluation can be differentiated (outside symbolic loops:
+        ``photometric_direct``, ``design``), else of the baked gradient table (inside a
+        symbolic loop such as ``prb``'s, whose reverse pass cannot replay the kernel loop)."""
+        if not dr.flag(dr.JitFlag.SymbolicScope):
+            exact = self.solid.evaluate_drjit(d)
+            return value + (exact - dr.detach(exact))
+        return _gradient_value(dr, value, d, baked_gradient())
+
+    def _gradient_textures(self, Texture2f, TensorXf):
+        key = ("gradient", Texture2f)
+        if key not in self._device:
+            self._device[key] = _gradient_textures(self.octahedral_grad, Texture2f, TensorXf)
+        return self._device[key]
 
     def evaluate_drjit(self, d, active=True):
         import drjit as dr
@@ -561,8 +632,8 @@ class BakedSolid:
         y = dr.fma(theta, (self.n_theta - 1) / (math.pi * self.n_theta), 0.5 / self.n_theta)
         dom = self.domain
         if dom.full_azimuth and dom.theta0 <= 0.0 and dom.theta1 >= math.pi:
-            return tex.eval(Array2f(x, y))[0]          # the whole sphere is measured: no range test
+            return _table_value(dr, tex, Array2f(x, y))    # the whole sphere is measured: no range test
         covered = (theta >= dom.theta0 - 1e-6) & (theta <= dom.theta1 + 1e-6)
         if not dom.full_azimuth:
             covered &= (phi >= dom.phi0 - 1e-6) & (phi <= dom.phi1 + 1e-6)
-        return dr.select(covered, tex.eval(Array2f(x, y), covered)[0], 0.0)
+        return dr.select(covered, _table_value(dr, tex, Array2f(x, y), covered), 0.0)

@@ -1,11 +1,13 @@
 """Gradients with respect to how a luminaire is turned: about its own axis (yaw, which moves only
-the C angle), about a horizontal axis (tilt) and both, on real files with coarse C-plane spacing
-(15°, 22.5°, 18°), in kernel mode (what ``design`` uses) and in the default baked mode, for
-``photometric_point`` and a ``photometric_array`` member through ``photometric_direct``'s
-illuminance (kernel mode, as ``design`` evaluates), and through ``prb`` renders (the default baked
-mode). ``photometric_area`` under its shape's to_world: no gradient yet (xfail, strict). References:
-central differences of the same deterministic illuminance (for prb: of renders at the seed the
-gradient pass uses, as Mitsuba keeps the primal and gradient seeds apart)."""
+the C angle), about a horizontal axis (tilt) and both, on real asymmetric files with coarse C-plane
+spacing (15°, 22.5°, 18°), for ``photometric_point`` and a ``photometric_array`` member, through
+``photometric_direct``'s illuminance in kernel mode (what ``design`` uses) and in the default baked
+mode, within 1 %, and through ``prb`` renders in the default mode within 3 %. The baked mode's
+derivative is the kernel solid's outside symbolic loops and its baked gradient table's inside
+them (``photometry.solid``). ``photometric_area`` under its shape's to_world: no gradient yet
+(xfail, strict). References: central differences of the kernel solid's deterministic illuminance
+(for prb: of renders at the seed the gradient pass uses, as Mitsuba keeps the primal and gradient
+seeds apart)."""
 
 import drjit as dr
 import mitsuba as mi
@@ -15,6 +17,11 @@ import pytest
 from conftest import T, real_path
 
 FILES = ["cu-calc__3.IES", "eulumdat-rs__4058075580664_FL_MAX_LUM_1200W_757_SYM_10_WAL.ldt", "lidrs__example.ldt"]
+# prb's estimate of a rotation derivative is a sum of large terms of both signs over the lit
+# floor; for beams a few degrees wide (the 10° floodlight of FILES, iesviewer360 LTD0110301) 64 spp
+# leave it noise-limited, so prb is checked on broad asymmetric files (photometric_direct, above,
+# is deterministic and checks the narrow one).
+PRB_FILES = ["cu-calc__3.IES", "lidrs__example.ldt", "lighting-R__0_CIE-2010-Table7.ldt"]
 ROTATIONS = {"yaw": (1.0, 0.0), "tilt": (0.0, 1.0), "combined": (1.0, 1.0)}
 # Central differences at H and H/2 in degrees, Richardson-extrapolated: real beams have kernels
 # 0.35° wide, whose curvature makes a plain difference at 0.05° several per cent off (measured).
@@ -97,6 +104,17 @@ def test_point_rotation_gradients_match_central_differences(name, rotation):
     check(point_scene(real_path(name), "kernel"), "lamp.to_world", rotation)
 
 
+@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
+@pytest.mark.parametrize("name", FILES)
+def test_default_mode_rotation_gradients_are_the_solids(name, rotation):
+    """The default (baked) mode differentiates like the kernel solid: its table gives the value,
+    and outside symbolic loops (photometric_direct) the kernel sum gives the derivative. The
+    reference is the kernel solid's central differences: the table's own are its cells' slopes
+    (on the 10° floodlight its yaw differences are 28 % off the solid's)."""
+    check(point_scene(real_path(name), "baked"), "lamp.to_world", rotation,
+          reference=point_scene(real_path(name), "kernel"))
+
+
 @pytest.mark.xfail(strict=True, reason="photometric_area's geometry enters photometric_direct as opaque data made "
                                        "once per source: no gradient reaches the shape's to_world (issue 25)")
 @pytest.mark.parametrize("rotation", ["yaw"])
@@ -109,41 +127,52 @@ def test_area_rotation_gradients_match_central_differences(mode, rotation):
     check(scene, "lamp.to_world", rotation, to_world=lambda t: t @ mi.Transform4f().scale(0.15))
 
 
-@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
-def test_array_member_rotation_gradients_match_central_differences(rotation):
-    """One member of a two-member photometric_array (the other a real file of another C spacing)."""
-    scene = mi.load_dict({"type": "scene", "lamps": {
+def array_scene(mode):
+    return mi.load_dict({"type": "scene", "lamps": {
         "type": "photometric_array",
-        "turned": {"type": "photometric_point", "filename": real_path(FILES[0]), "mode": "kernel"},
-        "still": {"type": "photometric_point", "filename": real_path(FILES[2]), "mode": "kernel",
+        "turned": {"type": "photometric_point", "filename": real_path(FILES[0]), "mode": mode},
+        "still": {"type": "photometric_point", "filename": real_path(FILES[2]), "mode": mode,
                   "to_world": T().translate([-1.5, 0.5, 2.6]).rotate([1, 0, 0], 180)}}})
-    check(scene, "lamps.turned.to_world", rotation)
+
+
+@pytest.mark.parametrize("mode", ["kernel", "baked"])
+@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
+def test_array_member_rotation_gradients_match_central_differences(rotation, mode):
+    """One member of a two-member photometric_array (the other a real file of another C spacing);
+    in the default mode the stacked tables' gradient tables give the derivative."""
+    check(array_scene(mode), "lamps.turned.to_world", rotation, reference=array_scene("kernel"))
 
 
 @pytest.mark.parametrize("rotation", sorted(ROTATIONS))
-def test_prb_rotation_gradients_match_central_differences(rotation):
-    """prb on a diffuse floor under cu-calc__3 in the default mode, 48² pixels at 64 spp: AD with
-    seed_grad = 7 against central differences of renders at seed 7 (the same sample positions)."""
+@pytest.mark.parametrize("name", PRB_FILES)
+def test_prb_rotation_gradients_match_central_differences(name, rotation):
+    """prb on a diffuse floor in the default (baked) mode, 48² pixels at 64 spp, the loss the
+    image weighted by a ramp across it (a plain mean hardly changes when a distribution that
+    lands whole on the floor turns about its axis): AD with seed_grad = 7 against central
+    differences of renders at seed 7 (the same sample positions). Inside prb's symbolic loop
+    the derivative comes from the baked gradient table."""
     scene = mi.load_dict({
         "type": "scene", "integrator": {"type": "prb", "max_depth": 2},
         "sensor": {"type": "orthographic", "to_world": T().look_at(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0])
                    .scale([3, 3, 1]), "film": {"type": "hdrfilm", "width": 48, "height": 48, "rfilter": {"type": "box"}},
                    "sampler": {"type": "independent", "sample_count": 64}},
         "floor": {"type": "rectangle", "to_world": T().scale(3), "bsdf": {"type": "diffuse"}},
-        "lamp": {"type": "photometric_point", "filename": real_path(FILES[0])}})
+        "lamp": {"type": "photometric_point", "filename": real_path(name)}})
     params = mi.traverse(scene)
     kind = type(params["lamp.to_world"])
+    ramp = np.linspace(0.5, 1.5, 48)[None, :, None] * np.linspace(1.2, 0.8, 48)[:, None, None]
 
     def value(v):
         params["lamp.to_world"] = kind(pose(mi.Float(v), rotation))
         params.update()
-        return float(np.array(mi.render(scene, params, seed=7), dtype=np.float64).mean())
+        return float((np.array(mi.render(scene, params, seed=7), dtype=np.float64) * ramp).mean())
     fd = richardson(value, 0.5)
     v = mi.Float(0.0)
     dr.enable_grad(v)
     params["lamp.to_world"] = kind(pose(v, rotation))
     params.update()
-    dr.backward(dr.mean(mi.render(scene, params, seed=1, seed_grad=7), axis=None))
+    image = mi.render(scene, params, seed=1, seed_grad=7)
+    dr.backward(dr.mean(image * mi.TensorXf(np.broadcast_to(ramp, (48, 48, 3)).astype(np.float32)), axis=None))
     ad = float(dr.grad(v)[0])
-    assert abs(fd) > 1e-4 * value(0.0)
+    assert abs(fd) > 1e-5 * value(0.0)          # 50 × the float32 rounding of the differences
     assert ad == pytest.approx(fd, rel=0.03), (rotation, ad, fd)
