@@ -41,8 +41,8 @@ PARAMETERS = ("selection", "cluster")          # what the docstring lists (the C
 
 
 def define(mi, dr):
-    from .common import (choice, direction_sample, from_frame, plugin_error, spectral_tools, texture_arrays,
-                         texture_luminance, to_frame)
+    from .common import (choice, direction_sample, from_frame, plugin_error, prepare_pose_gradients, spectral_tools,
+                         texture_arrays, texture_luminance, to_frame)
     from .lighttree import EPSILON_COS, build, define as define_tree, profile
     from photometry.solid import stack_octahedral
 
@@ -388,6 +388,11 @@ def define(mi, dr):
 
         def parameters_changed(self, keys):
             self._build()
+            turned = [em for em in self.members if dr.grad_enabled(em.to_world.matrix)]
+            if turned:
+                self._prepare()
+                prepare_pose_gradients(dr, turned[0].to_world, [self.stack] if self.stack is not None else
+                                       [em.solid for em in self.kinds if em.luminaire is not None])
             super().parameters_changed(keys)
 
         def to_string(self):

@@ -328,6 +328,17 @@ def frame_of(mi, dr, to_world):
     return mi.Point3f(to_world @ mi.Point3f(0.0)), (x, dr.cross(z, x), z)
 
 
+def prepare_pose_gradients(dr, to_world, solids):
+    """Bake the gradient tables of the baked solids among ``solids`` (and of a
+    ``StackedOctahedral``) when ``to_world`` carries gradients: lookups inside symbolic loops
+    (prb's) differentiate through them. Called from ``parameters_changed``, outside any
+    symbolic region, so only a pose being differentiated pays for the bake."""
+    if dr.grad_enabled(to_world.matrix):
+        for solid in solids:
+            if hasattr(solid, "prepare_gradients"):
+                solid.prepare_gradients()
+
+
 def to_frame(mi, dr, rows, w):
     """World direction w in a frame given by Dr.Jit rows."""
     return mi.Vector3f(dr.dot(rows[0], w), dr.dot(rows[1], w), dr.dot(rows[2], w))
@@ -498,7 +509,11 @@ class DirectionSampler:
     Each table cell is chosen with probability ∝ (largest corner value) × (cell
     solid angle), which bounds the bilinear intensity inside it, then a direction
     uniform in solid angle within the cell; the pdf is exact and positive
-    wherever the intensity is.
+    wherever the intensity is. The cell is chosen in two steps, its θ row from the
+    first sample dimension and its φ column within the row from the second: one
+    search over a million float32 cells resolves probabilities only down to about
+    1e-7 of the total, so dim cells were picked far more often than their pmf said
+    (weights ×10⁴ past a wall-washer's cut-off, a failed χ² test).
     """
 
     def __init__(self, table, frame):
@@ -514,9 +529,16 @@ class DirectionSampler:
         # A defensive floor keeps the pdf positive where the table underestimates
         # the solid (narrow kernels between nodes), so sampling stays unbiased.
         density = corner + 1e-3 * max(float(corner.max()), 1e-30)
-        weights = (density * omega).ravel()
-        self.dist = mi.DiscreteDistribution(mi.Float(weights.astype(np.float32)))
-        self.cell_omega = mi.Float(np.repeat(omega, self.n_phi, axis=1).ravel().astype(np.float32))
+        weights = density * omega
+        self.rows = mi.DiscreteDistribution(mi.Float(weights.sum(axis=1).astype(np.float32)))
+        # Per row, the inclusive cumulative share of each column in float32, the last exactly 1:
+        # the pmf of a column is read as the difference of these same values, so it is the
+        # probability the search gives it.
+        cdf = np.cumsum(weights, axis=1)
+        cdf = (cdf / cdf[:, -1:]).astype(np.float32)
+        cdf[:, -1] = 1.0
+        self.cdf = mi.Float(cdf.ravel())
+        self.cell_omega = mi.Float(omega[:, 0].astype(np.float32))      # per row (float64 differences)
         self.cos_edges_dr = mi.Float(self.cos_edges.astype(np.float32))
         self.frame = frame
 
@@ -524,17 +546,22 @@ class DirectionSampler:
         """Local unit direction and its pdf (per steradian)."""
         import drjit as dr
         import mitsuba as mi
-        index, u, pmf = self.dist.sample_reuse_pmf(sample2.x)
-        row = index // self.n_phi
-        col = index - row * self.n_phi
+        row, u_theta, pmf_row = self.rows.sample_reuse_pmf(sample2.x)
+        base = row * self.n_phi
+        y = sample2.y
+        col = dr.binary_search(0, self.n_phi - 1, lambda j: dr.gather(mi.Float, self.cdf, base + j) <= y)
+        hi = dr.gather(mi.Float, self.cdf, base + col)
+        lo = dr.select(col > 0, dr.gather(mi.Float, self.cdf, base + col - 1, col > 0), 0.0)
+        pmf_col = hi - lo
+        u_phi = dr.clip((y - lo) / dr.maximum(pmf_col, 1e-30), 0.0, 1.0)
         c0 = dr.gather(mi.Float, self.cos_edges_dr, row)
         c1 = dr.gather(mi.Float, self.cos_edges_dr, row + 1)
-        cos_t = dr.lerp(c0, c1, sample2.y)
+        cos_t = dr.lerp(c0, c1, u_theta)
         sin_t = dr.safe_sqrt(dr.fma(-cos_t, cos_t, 1.0))
-        phi = (mi.Float(col) + u) * self.dphi - math.pi
+        phi = (mi.Float(col) + u_phi) * self.dphi - math.pi
         s, c = dr.sincos(phi)
         canon = [sin_t * c, sin_t * s, cos_t]
         F = self.frame
         local = mi.Vector3f(*[sum(canon[j] * float(F[i][j]) for j in range(3) if F[i][j] != 0) for i in range(3)])
-        pdf = pmf / dr.gather(mi.Float, self.cell_omega, index)
+        pdf = pmf_row * pmf_col / dr.gather(mi.Float, self.cell_omega, row)
         return local, pdf

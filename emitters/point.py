@@ -42,8 +42,9 @@ PARAMETERS = ("filename", "intensity", "raw_intensity", "scale", "tilt_deg", "le
 
 
 def define(mi, dr):
-    from .common import (checked_emission, checked_scale, color_norm, constant_texture, direction_sample, frame_of, from_frame, intensity_key,
-                         luminaire, number, put_filename, reconstruction_settings, reload_file,
+    from .common import (checked_emission, checked_scale, color_norm, constant_texture, direction_sample, frame_of,
+                         from_frame, intensity_key, luminaire, number, prepare_pose_gradients, put_filename,
+                         reconstruction_settings, reload_file,
                          shares_luminaire, spectral_tools, to_frame)
 
     _shifted = spectral_tools(mi, dr)
@@ -200,6 +201,8 @@ def define(mi, dr):
             self.color_norm = color_norm(mi, dr, self)
             if not keys or "to_world" in keys:
                 self._update_frame()
+                if self.luminaire is not None:
+                    prepare_pose_gradients(dr, self.to_world, [self.solid])
             dr.make_opaque(self.scale)
             super().parameters_changed(keys)
 

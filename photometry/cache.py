@@ -57,7 +57,6 @@ def _arrays(solid):
         out["baked_table"] = solid.table
         if solid.octahedral is not None:
             out["baked_octahedral"] = solid.octahedral
-            out["baked_octahedral_grad"] = solid.octahedral_grad
     return out
 
 
@@ -74,9 +73,8 @@ def _solid(model, a):
                   nodes=a["nodes"], node_values=a["node_values"])
     if "baked_resolution" in a:
         octahedral = a["baked_octahedral"] if "baked_octahedral" in a else None
-        grad = a["baked_octahedral_grad"] if "baked_octahedral" in a else None
         solid = BakedSolid(solid, tuple(int(x) for x in a["baked_resolution"]),
-                           tables=(a["baked_table"], octahedral, grad))
+                           tables=(a["baked_table"], octahedral, None))
     return solid
 
 

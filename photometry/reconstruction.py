@@ -102,7 +102,7 @@ class Domain:
         self.symmetry = model.symmetry if symmetry is None else symmetry
         self.mirrors, self.rotational = SYMMETRIES.get(self.symmetry, ((), False))
         th, ph = np.radians(model.theta_deg), np.radians(model.phi_deg)
-        j0, j1 = _lit_rings(model.candela)
+        j0, j1 = _lit_rings(model.candela) if hasattr(model, "candela") else (0, len(th) - 1)
         self.theta0, self.theta1 = float(th[j0]), float(th[j1])
         self.full_azimuth = bool(model.full_azimuth)
         self.phi0, self.phi1 = float(ph[0]), float(ph[-1])

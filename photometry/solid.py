@@ -389,7 +389,7 @@ def _bake_gradients(solid, u):
         chunk = d[start:start + (1 << 19)]
         x = Array3f(chunk[:, 0], chunk[:, 1], chunk[:, 2])
         dr.enable_grad(x)
-        dr.backward(dr.sum(solid.evaluate_drjit(x, force_covered=True)))
+        dr.backward(dr.sum(solid.evaluate_drjit(x, force_covered=True)), flags=dr.ADFlag.Default | dr.ADFlag.AllowNoGrad)
         out[start:start + len(chunk)] = np.array(dr.grad(x)).T
     return out
 
@@ -428,19 +428,15 @@ class StackedOctahedral:
 
     def __init__(self, solids, frame):
         self.frame = frame
+        self.solids = solids
+        self.grad_table = None
         tables = [np.ones((2, 2)) if s is None else s.octahedral for s in solids]
-        grads = [np.zeros((2, 2, 3)) if s is None else s.octahedral_grad for s in solids]
-        width = max(t.shape[0] for t in tables)
-        rows = width + 2
-        self.table = np.empty((len(tables) * rows, width), dtype=np.float32)
-        self.grad_table = np.empty((len(tables) * rows, width, 3), dtype=np.float32)
+        self.table = self._stack(tables)
         params = {"x_scale": [], "y_offset": [], "y_scale": [], "cos_lo": [], "cos_hi": []}
         height = float(self.table.shape[0])
+        width, rows = self.table.shape[1], self.table.shape[1] + 2
         for k, (s, t) in enumerate(zip(solids, tables)):
             m = t.shape[0]
-            self.table[k * rows:(k + 1) * rows] = np.pad(t, ((1, rows - 1 - m), (0, width - m)), mode="edge")
-            self.grad_table[k * rows:(k + 1) * rows] = np.pad(grads[k], ((1, rows - 1 - m), (0, width - m), (0, 0)),
-                                                              mode="edge")
             params["x_scale"].append(m / width)
             params["y_offset"].append((k * rows + 1) / height)
             params["y_scale"].append(m / height)
@@ -450,6 +446,25 @@ class StackedOctahedral:
             params["cos_hi"].append(hi)
         self.params = {k: np.array(v, dtype=np.float32) for k, v in params.items()}
         self._device = {}
+
+    @staticmethod
+    def _stack(tables):
+        width = max(t.shape[0] for t in tables)
+        rows = width + 2
+        out = np.empty((len(tables) * rows, width) + tables[0].shape[2:], dtype=np.float32)
+        for k, t in enumerate(tables):
+            m = t.shape[0]
+            pad = ((1, rows - 1 - m), (0, width - m)) + ((0, 0),) * (t.ndim - 2)
+            out[k * rows:(k + 1) * rows] = np.pad(t, pad, mode="edge")
+        return out
+
+    def prepare_gradients(self):
+        """Bake (once) and stack the solids' gradient tables, which lookups inside symbolic loops
+        differentiate (``BakedSolid.prepare_gradients``); call it outside any symbolic region."""
+        if self.grad_table is None:
+            grads = [np.zeros((2, 2, 3), dtype=np.float32) if s is None else s.prepare_gradients()
+                     for s in self.solids]
+            self.grad_table = self._stack(grads)
 
     def evaluate_drjit(self, d, layer, active=True):
         """Candela of solid ``layer`` (a Dr.Jit UInt32 per lane) toward luminaire-frame d."""
@@ -462,17 +477,18 @@ class StackedOctahedral:
 
         def get(key):
             return dr.gather(Float, params[key], layer, active)
-        grad = dr.grad_enabled(d)
-        u = _canonical_drjit(self.frame, dr.detach(d) if grad else d)
+        # With gradients and a prepared gradient table the lookup position is detached and the
+        # table gives the derivative; unprepared, the derivative is the table's cell slopes.
+        exact = dr.grad_enabled(d) and self.grad_table is not None
+        u = _canonical_drjit(self.frame, dr.detach(d) if exact else d)
         px, py = unit_to_octahedral(u)
-        x = dr.fma(px, 0.5, 0.5) * get("x_scale")
-        y = dr.fma(dr.fma(py, 0.5, 0.5), get("y_scale"), get("y_offset"))
-        value = tex.eval(Array2f(x, y), active)[0]
-        if grad:
+        pos = Array2f(dr.fma(px, 0.5, 0.5) * get("x_scale"), dr.fma(dr.fma(py, 0.5, 0.5), get("y_scale"), get("y_offset")))
+        value = tex.eval(pos, active)[0]
+        if exact:
             key = ("gradient", Float)
             if key not in self._device:
                 self._device[key] = _gradient_textures(self.grad_table, Texture2f, TensorXf)
-            value = _gradient_value(dr, value, d, [t.eval(Array2f(x, y), active)[0] for t in self._device[key]])
+            value = _gradient_value(dr, value, d, [t.eval(pos, active)[0] for t in self._device[key]])
         return dr.select(_in_cos_range(dr, u, get("cos_lo"), get("cos_hi")), value, 0.0)
 
 
@@ -515,22 +531,35 @@ class BakedSolid:
             # are measured), which then lie on node lines, not inside cells, where a bilinear
             # blend across the fold left a dip of 0.5 % and a derivative 10-18 % off.
             m = 2 * self.n_theta + 1
-            t = (np.arange(m) + 0.5) / m * 2.0 - 1.0
-            PX, PY = np.meshgrid(t, t, indexing="xy")          # rows: y, columns: x
-            d = octahedral_to_unit(PX.ravel(), PY.ravel())
-            th = np.arccos(np.clip(d[:, 2], -1.0, 1.0))
-            thc = np.clip(th, dom.theta0, dom.theta1)
-            ph = np.arctan2(d[:, 1], d[:, 0])
-            self.octahedral = _bake_values(solid, sphere.unit(thc, ph)).reshape(m, m)
-            self.octahedral_grad = _bake_gradients(solid, sphere.unit(thc, ph)).reshape(m, m, 3).astype(np.float32)
+            self.octahedral = _bake_values(solid, self._octahedral_directions(m)).reshape(m, m)
             self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
+
+    def _octahedral_directions(self, m):
+        """Canonical directions of an m × m octahedral table's nodes, θ clipped to the measured range."""
+        t = (np.arange(m) + 0.5) / m * 2.0 - 1.0
+        PX, PY = np.meshgrid(t, t, indexing="xy")          # rows: y, columns: x
+        d = octahedral_to_unit(PX.ravel(), PY.ravel())
+        th = np.clip(np.arccos(np.clip(d[:, 2], -1.0, 1.0)), self.domain.theta0, self.domain.theta1)
+        return sphere.unit(th, np.arctan2(d[:, 1], d[:, 0]))
+
+    def prepare_gradients(self):
+        """The octahedral table of the kernel sum's tangential gradient (m × m × 3, float32),
+        baked at first call (about 3 s for the finest tables, so only for a pose that is being
+        differentiated: the plugins call it when their to_world carries gradients, outside any
+        symbolic region). Lookups inside symbolic loops (``prb``) differentiate through it."""
+        if self.octahedral is not None and self.octahedral_grad is None:
+            m = self.octahedral.shape[0]
+            self.octahedral_grad = _bake_gradients(self.solid, self._octahedral_directions(m)).reshape(m, m, 3) \
+                .astype(np.float32)
+        return self.octahedral_grad
 
     def flux(self):
         return self.solid.flux()
 
     @property
     def nbytes(self):
-        return 4 * (self.table.size + (0 if self.octahedral is None else self.octahedral.size + self.octahedral_grad.size))
+        grad = 0 if self.octahedral_grad is None else self.octahedral_grad.size
+        return 4 * (self.table.size + (0 if self.octahedral is None else self.octahedral.size) + grad)
 
     @property
     def device_nbytes(self):
@@ -584,7 +613,7 @@ class BakedSolid:
         if key not in self._device:
             self._device[key] = _octahedral_texture(self.octahedral, Texture2f, TensorXf)
         tex = self._device[key]
-        grad = dr.grad_enabled(d)
+        grad = dr.grad_enabled(d) and (self.octahedral_grad is not None or not dr.flag(dr.JitFlag.SymbolicScope))
         u = self.solid._to_canonical_drjit(dr.detach(d) if grad else d)
         px, py = unit_to_octahedral(u)
         pos = Array2f(dr.fma(px, 0.5, 0.5), dr.fma(py, 0.5, 0.5))
@@ -602,7 +631,8 @@ class BakedSolid:
         """The table's ``value`` (detached) with the derivative with respect to d of the kernel
         solid itself where a kernel evaluation can be differentiated (outside symbolic loops:
         ``photometric_direct``, ``design``), else of the baked gradient table (inside a
-        symbolic loop such as ``prb``'s, whose reverse pass cannot replay the kernel loop)."""
+        symbolic loop such as ``prb``'s, whose reverse pass cannot replay the kernel loop; without
+        a prepared table the caller keeps the table's own cell slopes)."""
         if not dr.flag(dr.JitFlag.SymbolicScope):
             exact = self.solid.evaluate_drjit(d)
             return value + (exact - dr.detach(exact))
