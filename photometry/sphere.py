@@ -56,13 +56,18 @@ def pairs(points, centres, omp):
     order = np.argsort(key, kind="stable")
     sorted_key = key[order]
     cp = np.floor((points + 1.0) / h).astype(np.int64) + 1
+    # Points share cells: search the centres once per distinct point cell and neighbour, not
+    # once per point (the same pairs in the same order, at a fraction of the searches).
+    cells, inverse = np.unique((cp[:, 0] * n + cp[:, 1]) * n + cp[:, 2], return_inverse=True)
+    inverse = inverse.reshape(-1)
     out_p, out_c, out_s = [], [], []
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
             for dz in (-1, 0, 1):
-                k = ((cp[:, 0] + dx) * n + cp[:, 1] + dy) * n + cp[:, 2] + dz
-                lo = np.searchsorted(sorted_key, k, "left")
-                cnt = np.searchsorted(sorted_key, k, "right") - lo
+                k = cells + (dx * n + dy) * n + dz
+                lo_cell = np.searchsorted(sorted_key, k, "left")
+                lo = lo_cell[inverse]
+                cnt = (np.searchsorted(sorted_key, k, "right") - lo_cell)[inverse]
                 total = int(cnt.sum())
                 if total == 0:
                     continue
