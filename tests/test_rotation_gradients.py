@@ -61,33 +61,42 @@ def richardson(value, h=H):
     return (4 * narrow - wide) / 3
 
 
-def check(scene, key, rotation, to_world=lambda t: t, rtol=0.01, reference=None):
-    """AD of the mean lux with respect to v against central differences (of ``reference``, the
-    same luminaires in kernel mode, where given: a baked table is the kernel sum within 1e-4 of
-    its peak, and its gradients are the kernel sum's)."""
+def differences(scene, key, rotation, to_world=lambda t: t):
+    """Central differences of the mean lux over v, and the mean lux at v = 0."""
     integrator = mi.load_dict({"type": "photometric_direct"})
     sites = receivers()
     params = mi.traverse(scene)
     kind = type(params[key])
 
-    def differences(target):
-        target_params = mi.traverse(target)
+    def value(v):                     # in float64: a float32 mean would round the differences
+        from emitters.illuminance import lux
+        params[key] = kind(to_world(pose(mi.Float(v), rotation)))
+        params.update()
+        return sum(np.array(lux(mi, dr, scene, integrator, si), dtype=np.float64).mean() for si in sites)
+    return richardson(value), value(0.0)
 
-        def value(v):                     # in float64: a float32 mean would round the differences
-            from emitters.illuminance import lux
-            target_params[key] = kind(to_world(pose(mi.Float(v), rotation)))
-            target_params.update()
-            return sum(np.array(lux(mi, dr, target, integrator, si), dtype=np.float64).mean() for si in sites)
-        return richardson(value), value(0.0)
-    fd, level = differences(reference if reference is not None else scene)
+
+def gradient(scene, key, rotation, to_world=lambda t: t):
+    """Dr.Jit's derivative of the mean lux over v at v = 0."""
+    integrator = mi.load_dict({"type": "photometric_direct"})
+    params = mi.traverse(scene)
     v = mi.Float(0.0)
     dr.enable_grad(v)
-    params[key] = kind(to_world(pose(v, rotation)))
+    params[key] = type(params[key])(to_world(pose(v, rotation)))
     params.update()
-    dr.backward(mean_lux(scene, integrator, sites))
-    ad = float(dr.grad(v)[0])
+    dr.backward(mean_lux(scene, integrator, receivers()))
+    return float(dr.grad(v)[0])
+
+
+def check(scenes, key, rotation, to_world=lambda t: t, rtol=0.01):
+    """AD of the mean lux with respect to v, for each of ``scenes`` (mode → scene), against central
+    differences of the kernel-mode scene: the kernel solid's derivative, which the baked mode
+    must give too (its table's own differences are its cells' slopes)."""
+    fd, level = differences(scenes["kernel"], key, rotation, to_world)
     assert abs(fd) > 3e-5 * abs(level), (fd, level)             # a derivative worth testing (float32: 1e-7)
-    assert ad == pytest.approx(fd, rel=rtol), (rotation, ad, fd)
+    for mode, scene in scenes.items():
+        ad = gradient(scene, key, rotation, to_world)
+        assert ad == pytest.approx(fd, rel=rtol), (mode, rotation, ad, fd)
 
 
 def point_scene(path, mode):
@@ -97,22 +106,11 @@ def point_scene(path, mode):
 @pytest.mark.parametrize("rotation", sorted(ROTATIONS))
 @pytest.mark.parametrize("name", FILES)
 def test_point_rotation_gradients_match_central_differences(name, rotation):
-    """In kernel mode, as ``design`` evaluates (the baked default's derivative is its table's
-    cell slopes: for a yaw, whose derivative cancels over a floor, 1.5-6 % off its own central
-    differences on 304 receivers and 15 % off the solid's; prb, which averages the slopes over
-    its many sample positions, is within 3 % in the default mode, below)."""
-    check(point_scene(real_path(name), "kernel"), "lamp.to_world", rotation)
-
-
-@pytest.mark.parametrize("rotation", sorted(ROTATIONS))
-@pytest.mark.parametrize("name", FILES)
-def test_default_mode_rotation_gradients_are_the_solids(name, rotation):
-    """The default (baked) mode differentiates like the kernel solid: its table gives the value,
-    and outside symbolic loops (photometric_direct) the kernel sum gives the derivative. The
-    reference is the kernel solid's central differences: the table's own are its cells' slopes
-    (on the 10° floodlight its yaw differences are 28 % off the solid's)."""
-    check(point_scene(real_path(name), "baked"), "lamp.to_world", rotation,
-          reference=point_scene(real_path(name), "kernel"))
+    """In kernel mode, as ``design`` evaluates, and in the default baked mode, whose value is its
+    table's and whose derivative is the kernel solid's (the table's own cell slopes: on the 10°
+    floodlight its yaw differences are 28 % off the solid's)."""
+    path = real_path(name)
+    check({mode: point_scene(path, mode) for mode in ("kernel", "baked")}, "lamp.to_world", rotation)
 
 
 @pytest.mark.xfail(strict=True, reason="photometric_area's geometry enters photometric_direct as opaque data made "
@@ -124,7 +122,7 @@ def test_area_rotation_gradients_match_central_differences(mode, rotation):
     scene = mi.load_dict({"type": "scene", "lamp": {
         "type": "rectangle", "to_world": T().translate([0.3, 0.2, 2.6]).rotate([1, 0, 0], 180).scale(0.15),
         "emitter": {"type": "photometric_area", "filename": real_path(FILES[0]), "mode": mode}}})
-    check(scene, "lamp.to_world", rotation, to_world=lambda t: t @ mi.Transform4f().scale(0.15))
+    check({"kernel": scene}, "lamp.to_world", rotation, to_world=lambda t: t @ mi.Transform4f().scale(0.15))
 
 
 def array_scene(mode):
@@ -135,12 +133,12 @@ def array_scene(mode):
                   "to_world": T().translate([-1.5, 0.5, 2.6]).rotate([1, 0, 0], 180)}}})
 
 
-@pytest.mark.parametrize("mode", ["kernel", "baked"])
 @pytest.mark.parametrize("rotation", sorted(ROTATIONS))
-def test_array_member_rotation_gradients_match_central_differences(rotation, mode):
-    """One member of a two-member photometric_array (the other a real file of another C spacing);
-    in the default mode the stacked tables' gradient tables give the derivative."""
-    check(array_scene(mode), "lamps.turned.to_world", rotation, reference=array_scene("kernel"))
+def test_array_member_rotation_gradients_match_central_differences(rotation):
+    """One member of a two-member photometric_array (the other a real file of another C spacing),
+    in kernel mode and in the default mode (there the stacked gradient tables give the
+    derivative: the array's members are walked in a symbolic loop)."""
+    check({mode: array_scene(mode) for mode in ("kernel", "baked")}, "lamps.turned.to_world", rotation)
 
 
 @pytest.mark.parametrize("rotation", sorted(ROTATIONS))
