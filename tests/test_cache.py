@@ -50,11 +50,22 @@ def test_the_key_is_the_content_and_the_settings(cache_dir, tmp_path):
     assert cache.reconstruct(str(copy), mode="kernel")[2]          # same bytes, another name: a hit
 
 
+@pytest.fixture(scope="module")
+def good_entry(tmp_path_factory):
+    """A kernel fit of the wall-washer and its cache entry (name, bytes), fitted once."""
+    folder = tmp_path_factory.mktemp("good")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("PHOTOMETRY_CACHE_DIR", str(folder))
+        _, fresh, _ = cache.reconstruct(WALL, mode="kernel")
+    entry = next(folder.iterdir())
+    return fresh, entry.name, entry.read_bytes()
+
+
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "empty"])
-def test_a_damaged_entry_is_refitted_with_a_warning(cache_dir, damage):
-    _, fresh, _ = cache.reconstruct(WALL, mode="kernel")
-    entry = next(cache_dir.iterdir())
-    data = entry.read_bytes()
+def test_a_damaged_entry_is_refitted_with_a_warning(cache_dir, good_entry, damage):
+    fresh, name, data = good_entry
+    cache_dir.mkdir()
+    entry = cache_dir / name
     entry.write_bytes({"truncated": data[: len(data) // 2], "garbage": b"not an npz" * 10, "empty": b""}[damage])
     with pytest.warns(photometry.PhotometryWarning, match="damaged reconstruction cache entry"):
         _, solid, hit = cache.reconstruct(WALL, mode="kernel")

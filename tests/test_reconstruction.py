@@ -27,15 +27,6 @@ def measured_directions(m):
     return m.canonical_to_local(T, P).reshape(-1, 3), m.candela.reshape(-1)
 
 
-def midpoint_grid(n_theta=720):
-    """Unit vectors and solid angles of a (θ, φ) midpoint grid: ∫ f dω ≈ Σ f ΔΩ."""
-    th = (np.arange(n_theta) + 0.5) * np.pi / n_theta
-    ph = (np.arange(2 * n_theta) + 0.5) * np.pi / n_theta
-    T, P = np.meshgrid(th, ph, indexing="ij")
-    dw = (np.cos(T - 0.5 * np.pi / n_theta) - np.cos(T + 0.5 * np.pi / n_theta)) * (np.pi / n_theta)
-    return sphere.unit(T, P).reshape(-1, 3), dw.reshape(-1)
-
-
 @needs_real
 @pytest.mark.parametrize("name", real_files())
 def test_reproduces_measured_directions_and_flux(name):
@@ -52,10 +43,8 @@ def test_reproduces_measured_directions_and_flux(name):
     assert np.max(np.abs(v64 - ref)) <= 0.01 * peak
     assert np.max(np.abs(v32 - ref)) <= 0.01 * peak
     assert s.flux() == pytest.approx(m.flux(), rel=0.005)
-    # The clamped float32 solid, integrated numerically, carries the zonal flux too.
-    u, dw = midpoint_grid()
-    numeric = float(np.array(s.evaluate(dj(u @ m.frame.T))) @ dw)
-    assert numeric == pytest.approx(m.flux(), rel=0.005)
+    # That the clamped float32 solid, integrated numerically, carries the zonal flux is
+    # test_reconstruction_unseen.test_real_file_meets_every_promise (solid.info()'s flux_error).
     assert s.nbytes < 410 * 1024
 
 

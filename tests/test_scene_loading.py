@@ -23,7 +23,9 @@ TIMEOUT_S = 300
 # larger mixed scene only adds compile time); 64 points of one file; a real lighting scene's
 # count once (256 points of four files, which photometric_direct walks as one gathered loop), and
 # as one photometric_array at 64, its tree built at first use.
-CASES = [(n, files, kinds) for kinds, files in (("point", 1), ("point", 4), ("mixed", 4)) for n in (2, 3, 8)]
+# n = 3 loads XML first, n = 8 a dict first (and is photometric_direct's gathered walk): between
+# them every order, kind and file count; n = 2 added nothing they do not check.
+CASES = [(n, files, kinds) for kinds, files in (("point", 1), ("point", 4), ("mixed", 4)) for n in (3, 8)]
 CASES += [(64, 1, "point"), (256, 4, "point"), (64, 4, "array")]
 
 
