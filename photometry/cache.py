@@ -63,7 +63,7 @@ def _arrays(solid):
 def _solid(model, a):
     from .reconstruction import Domain, Level
     from .solid import BakedSolid, Solid
-    domain = Domain(model, str(a["symmetry"]))
+    domain = Domain(model, str(a["symmetry"]), trim=str(a["method"]) == "lsq")
     levels = []
     for i in range(int(a["n_levels"])):
         alpha, omp = (float(x) for x in a[f"l{i}_scalars"])

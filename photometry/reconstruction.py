@@ -95,14 +95,15 @@ def _lit_rings(candela):
 
 
 class Domain:
-    """Coverage (the measured θ/φ range, less its unlit end rings: ``_lit_rings``) and symmetry
-    folding of one photometry."""
+    """Coverage (the measured θ/φ range, less its unlit end rings: ``_lit_rings``, unless
+    ``trim`` is off, as for the published method, whose kernels have no margin past a boundary)
+    and symmetry folding of one photometry."""
 
-    def __init__(self, model, symmetry=None):
+    def __init__(self, model, symmetry=None, trim=True):
         self.symmetry = model.symmetry if symmetry is None else symmetry
         self.mirrors, self.rotational = SYMMETRIES.get(self.symmetry, ((), False))
         th, ph = np.radians(model.theta_deg), np.radians(model.phi_deg)
-        j0, j1 = _lit_rings(model.candela) if hasattr(model, "candela") else (0, len(th) - 1)
+        j0, j1 = _lit_rings(model.candela) if trim and hasattr(model, "candela") else (0, len(th) - 1)
         self.theta0, self.theta1 = float(th[j0]), float(th[j1])
         self.full_azimuth = bool(model.full_azimuth)
         self.phi0, self.phi1 = float(ph[0]), float(ph[-1])
@@ -720,7 +721,7 @@ def reconstruct(model, levels=None, tolerance=0.008, mode="kernel", method="lsq"
     if mode not in ("kernel", "baked"):
         raise ValueError(f"unknown reconstruction mode {mode!r} (expected 'kernel' or 'baked')")
     start = time.perf_counter()
-    domain = Domain(model, model.detected_symmetry())
+    domain = Domain(model, model.detected_symmetry(), trim=method == "lsq")
     fitter = Fitter(model, domain)
     if method == "lsq":
         lv = fit_lsq(fitter, levels=levels, tolerance=tolerance, progress=progress, **options)

@@ -147,7 +147,7 @@ class SphericalHarmonics:
         self.coef = np.linalg.lstsq(B * w[:, None], model.candela.reshape(-1) * w, rcond=None)[0]
         self.fit_time = time.perf_counter() - start
         self.nbytes = 4 * len(self.coef)
-        self.domain = photometry.reconstruction.Domain(model)
+        self.domain = photometry.reconstruction.Domain(model, trim=False)
 
     def evaluate(self, d):
         u = np.asarray(d, dtype=np.float64) @ self.model.frame
@@ -246,7 +246,7 @@ def model_deviation(method, model, n=100_000, seed=0):
     rng = np.random.default_rng(seed)
     d = rng.normal(size=(int(1.3 * n), 3))
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    d = d[Domain(model).covered(d @ model.frame)][:n]
+    d = d[Domain(model, trim=False).covered(d @ model.frame)][:n]      # the whole measured range
     v = np.asarray(method.evaluate(d), dtype=np.float64)
     dev = np.abs(v - model.evaluate(d)) / model.max_candela
     return float(dev.max()), float(np.percentile(dev, 99)), float(v.max() / model.max_candela)
