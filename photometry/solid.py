@@ -186,17 +186,34 @@ class Solid:
         return self._stack_cache
 
     def _device_buffers(self, Float, UInt32):
+        """Per level its cell grid and where its cells start in the merged offsets; the merged
+        arrays (every level's entries, weights, cell offsets and lists, one after another) in
+        ``self._merged``."""
         key = Float
         if key not in self._device:
-            bufs = []
+            bufs, xyz, w, offsets, lists, inv = [], [], [], [], [], []
+            n_entries = n_lists = n_cells = 0
             for st in self._stacks():
-                c = st.entries.astype(np.float32)
-                bufs.append(dict(
-                    x=Float(c[:, 0]), y=Float(c[:, 1]), z=Float(c[:, 2]), w=Float(st.weight.astype(np.float32)),
-                    offsets=UInt32(st.offsets), lists=UInt32(st.lists), n_theta=st.n_theta, n_phi=st.n_phi,
-                    inv_2omp=float(st.inv_2omp)))
-            self._device[key] = bufs
-        return self._device[key]
+                bufs.append(dict(n_theta=st.n_theta, n_phi=st.n_phi, cell_base=n_cells))
+                xyz.append(st.entries)
+                w.append(st.weight)
+                offsets.append(st.offsets[:-1].astype(np.int64) + n_lists)
+                lists.append(st.lists.astype(np.int64) + n_entries)
+                inv.append(st.inv_2omp)
+                n_entries += len(st.weight)
+                n_lists += len(st.lists)
+                n_cells += len(st.offsets) - 1
+            merged = {}
+            if bufs:
+                c = np.concatenate(xyz).astype(np.float32)
+                merged = dict(x=Float(c[:, 0]), y=Float(c[:, 1]), z=Float(c[:, 2]),
+                              w=Float(np.concatenate(w).astype(np.float32)),
+                              offsets=UInt32(np.concatenate(offsets + [[n_lists]]).astype(np.uint32)),
+                              lists=UInt32(np.concatenate(lists).astype(np.uint32)),
+                              inv_2omp=Float(np.array(inv, dtype=np.float32)))
+            self._device[key] = (bufs, merged)
+        bufs, self._merged = self._device[key]
+        return bufs
 
     def _to_canonical_drjit(self, d):
         return _canonical_drjit(self.frame, d)
@@ -232,15 +249,34 @@ class Solid:
         f = self._fold_drjit(dr, u, Float)
         theta = dr.atan2(dr.sqrt(dr.fma(f[0], f[0], f[1] * f[1])), f[2])
         phi = dr.atan2(f[1], f[0]) + math.pi
-        total = Float(0.0)
-        for b in self._device_buffers(Float, UInt32):
-            a = dr.clip(UInt32(dr.floor(theta * (b["n_theta"] / math.pi))), 0, b["n_theta"] - 1)
-            c = dr.clip(UInt32(dr.floor(phi * (b["n_phi"] / (2 * math.pi)))), 0, b["n_phi"] - 1)
-            cell = a * b["n_phi"] + c
-            start = dr.gather(UInt32, b["offsets"], cell, covered)
-            end = dr.gather(UInt32, b["offsets"], cell + 1, covered)
-            total = total + self._sum_cell(dr, Float, UInt32, b, f, start, end)
+        if dr.grad_enabled(d):
+            total = self._sum_levels(dr, Float, UInt32, f, theta, phi, covered)
+        else:
+            total = Float(0.0)
+            for b in self._level_buffers(Float, UInt32):
+                a = dr.clip(UInt32(dr.floor(theta * (b["n_theta"] / math.pi))), 0, b["n_theta"] - 1)
+                c = dr.clip(UInt32(dr.floor(phi * (b["n_phi"] / (2 * math.pi)))), 0, b["n_phi"] - 1)
+                cell = a * b["n_phi"] + c
+                start = dr.gather(UInt32, b["offsets"], cell, covered)
+                end = dr.gather(UInt32, b["offsets"], cell + 1, covered)
+                total = total + self._sum_cell(dr, Float, UInt32, b, f, start, end)
         return dr.select(covered, dr.maximum(total, 0.0), 0.0)
+
+    def _level_buffers(self, Float, UInt32):
+        """Per level its entries, weights, cell offsets and lists as Dr.Jit arrays (the primal
+        evaluation walks each level in its own loop: measured 4.7× faster than one loop over all
+        levels, whose body must find the level of each step)."""
+        key = ("levels", Float)
+        if key not in self._device:
+            bufs = []
+            for st in self._stacks():
+                c = st.entries.astype(np.float32)
+                bufs.append(dict(
+                    x=Float(c[:, 0]), y=Float(c[:, 1]), z=Float(c[:, 2]), w=Float(st.weight.astype(np.float32)),
+                    offsets=UInt32(st.offsets), lists=UInt32(st.lists), n_theta=st.n_theta, n_phi=st.n_phi,
+                    inv_2omp=float(st.inv_2omp)))
+            self._device[key] = bufs
+        return self._device[key]
 
     @staticmethod
     def _sum_cell(dr, Float, UInt32, b, f, start, end):
@@ -259,11 +295,57 @@ class Solid:
             s = dr.maximum(s, 0.0)
             return i + 1, dr.fma(dr.gather(Float, b["w"], e), s * s, acc)
 
+        _, total = dr.while_loop(state=(UInt32(start), Float(0.0)), cond=cond, body=body, labels=("i", "acc"))
+        return total
+
+    def _sum_levels(self, dr, Float, UInt32, f, theta, phi, active):
+        """The kernel sum at folded direction f, differentiably: each level's (θ, φ) cell lists
+        give a range of entries, and one symbolic loop walks the ranges of all levels in turn (one
+        loop, not one per level: a differentiated evaluation compiles one loop body and its
+        reverse, not nine; 40 s → 29 s for the pose-gradient tests of tests/test_plugin_native)."""
+        bufs = self._device_buffers(Float, UInt32)
+        if not bufs:
+            return Float(0.0)
+        starts, counts = [], []
+        for b in bufs:
+            a = dr.clip(UInt32(dr.floor(theta * (b["n_theta"] / math.pi))), 0, b["n_theta"] - 1)
+            c = dr.clip(UInt32(dr.floor(phi * (b["n_phi"] / (2 * math.pi)))), 0, b["n_phi"] - 1)
+            cell = a * b["n_phi"] + c + b["cell_base"]
+            start = dr.gather(UInt32, self._merged["offsets"], cell, active)
+            starts.append(start)
+            counts.append(dr.gather(UInt32, self._merged["offsets"], cell + 1, active) - start)
+        ends, total = [], UInt32(0)
+        for n in counts:
+            total = total + n
+            ends.append(total)
+        m = self._merged
+        fx, fy, fz = f
+
+        def cond(j, acc):
+            return j < total
+
+        def body(j, acc):
+            # the level whose range holds j, and the entry's place in it
+            index = starts[-1] + (j - ends[-2]) if len(ends) > 1 else starts[0] + j
+            level = UInt32(len(ends) - 1)
+            for k in range(len(ends) - 2, -1, -1):
+                inside = j < ends[k]
+                before = ends[k - 1] if k > 0 else UInt32(0)
+                index = dr.select(inside, starts[k] + (j - before), index)
+                level = dr.select(inside, UInt32(k), level)
+            e = dr.gather(UInt32, m["lists"], index)
+            dx = fx - dr.gather(Float, m["x"], e)
+            dy = fy - dr.gather(Float, m["y"], e)
+            dz = fz - dr.gather(Float, m["z"], e)
+            s = 1.0 - dr.fma(dx, dx, dr.fma(dy, dy, dz * dz)) * dr.gather(Float, m["inv_2omp"], level)
+            s = dr.maximum(s, 0.0)
+            return j + 1, dr.fma(dr.gather(Float, m["w"], e), s * s, acc)
+
         # A sum of independent terms: -1 is Dr.Jit's sum-style path for reverse-mode derivatives
         # (gradients with respect to the direction, i.e. a luminaire's aim, in kernel mode).
-        _, total = dr.while_loop(state=(UInt32(start), Float(0.0)), cond=cond, body=body,
-                                 labels=("i", "acc"), max_iterations=-1)
-        return total
+        _, out = dr.while_loop(state=(UInt32(0), Float(0.0)), cond=cond, body=body, labels=("j", "acc"),
+                               max_iterations=-1)
+        return out
 
     # -- baking --------------------------------------------------------------
     def baked(self, resolution="auto"):

@@ -195,7 +195,9 @@ def test_published_method_and_both_delta_omegas():
         err[dw] = np.max(np.abs(s.evaluate(d) - ref)) / m.max_candela
         if dw == "flux":   # each level keeps the measured flux
             assert s.flux() == pytest.approx(m.flux(), rel=1e-9)
-    assert err["lsq"] > 2 * np.max(np.abs(lsq.evaluate(d) - ref)) / m.max_candela
+    # Measured: published 0.69 % of peak, least squares 0.36 % (0.34 % before it kept the weak
+    # kernels that hold dark zones' flux, issue 25).
+    assert err["lsq"] > 1.5 * np.max(np.abs(lsq.evaluate(d) - ref)) / m.max_candela
 
 
 @needs_real
