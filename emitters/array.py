@@ -388,10 +388,9 @@ def define(mi, dr):
 
         def parameters_changed(self, keys):
             self._build()
-            turned = [em for em in self.members if dr.grad_enabled(em.to_world.matrix)]
-            if turned:
+            if any(dr.grad_enabled(em.to_world.matrix) for em in self.members):
                 self._prepare()
-                prepare_pose_gradients(dr, turned[0].to_world, [self.stack] if self.stack is not None else
+                prepare_pose_gradients([self.stack] if self.stack is not None else
                                        [em.solid for em in self.kinds if em.luminaire is not None])
             super().parameters_changed(keys)
 

@@ -328,15 +328,14 @@ def frame_of(mi, dr, to_world):
     return mi.Point3f(to_world @ mi.Point3f(0.0)), (x, dr.cross(z, x), z)
 
 
-def prepare_pose_gradients(dr, to_world, solids):
+def prepare_pose_gradients(solids):
     """Bake the gradient tables of the baked solids among ``solids`` (and of a
-    ``StackedOctahedral``) when ``to_world`` carries gradients: lookups inside symbolic loops
-    (prb's) differentiate through them. Called from ``parameters_changed``, outside any
-    symbolic region, so only a pose being differentiated pays for the bake."""
-    if dr.grad_enabled(to_world.matrix):
-        for solid in solids:
-            if hasattr(solid, "prepare_gradients"):
-                solid.prepare_gradients()
+    ``StackedOctahedral``): lookups inside symbolic loops (prb's) differentiate through them.
+    Called from ``parameters_changed`` when a pose carries gradients, outside any symbolic
+    region, so only a pose being differentiated pays for the bake."""
+    for solid in solids:
+        if hasattr(solid, "prepare_gradients"):
+            solid.prepare_gradients()
 
 
 def to_frame(mi, dr, rows, w):

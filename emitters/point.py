@@ -201,8 +201,8 @@ def define(mi, dr):
             self.color_norm = color_norm(mi, dr, self)
             if not keys or "to_world" in keys:
                 self._update_frame()
-                if self.luminaire is not None:
-                    prepare_pose_gradients(dr, self.to_world, [self.solid])
+                if self.luminaire is not None and dr.grad_enabled(self.to_world.matrix):
+                    prepare_pose_gradients([self.solid])
             dr.make_opaque(self.scale)
             super().parameters_changed(keys)
 

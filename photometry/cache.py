@@ -74,7 +74,7 @@ def _solid(model, a):
     if "baked_resolution" in a:
         octahedral = a["baked_octahedral"] if "baked_octahedral" in a else None
         solid = BakedSolid(solid, tuple(int(x) for x in a["baked_resolution"]),
-                           tables=(a["baked_table"], octahedral, None))
+                           tables=(a["baked_table"], octahedral))
     return solid
 
 

@@ -182,7 +182,7 @@ class Photometry:
     def quadrature(self, theta_step_deg=0.5, phi_step_deg=1.0, order=3, rotational=False):
         """Nodes and solid angles (sr) over the measured range, in the luminaire frame:
         Gauss–Legendre in θ (weight sin θ) and in φ on every interval between measured
-        rings and planes, split into pieces of at most ``max_step_deg``. The bilinear model is
+        rings and planes, split into pieces of at most ``theta_step_deg`` and ``phi_step_deg``. The bilinear model is
         linear in θ and in φ within a cell, so it is integrated exactly whatever the step; a
         smooth solid is integrated to the step's accuracy. (A rule in cos θ with uniform steps
         puts its first ring 3° from the pole and misses a narrow beam's flux by a percent.)
@@ -193,10 +193,10 @@ class Photometry:
             breaks = np.radians(np.unique(breaks))
             lo, hi = breaks[:-1], breaks[1:]
             pieces = np.maximum(np.ceil((hi - lo) / math.radians(max_step_deg) - 1e-9), 1).astype(int)
-            lo = np.repeat(lo + 0.0, pieces) + (np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)) \
-                * np.repeat((hi - lo) / pieces, pieces)
-            half = 0.5 * np.repeat((hi - breaks[:-1]) / pieces, pieces)
-            t = (lo + half)[:, None] + half[:, None] * x[None, :]
+            width = np.repeat((hi - lo) / pieces, pieces)
+            k = np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)    # piece within its interval
+            half = 0.5 * width
+            t = (np.repeat(lo, pieces) + k * width + half)[:, None] + half[:, None] * x[None, :]
             return t.ravel(), (half[:, None] * w[None, :]).ravel()
 
         theta, w_theta = nodes(self.theta_deg, theta_step_deg)

@@ -88,10 +88,7 @@ def _lit_rings(candela):
     lit = np.nonzero(np.any(candela != 0.0, axis=0))[0]
     if len(lit) == 0 or n < 2:
         return 0, n - 1
-    j0, j1 = max(int(lit[0]) - 1, 0), min(int(lit[-1]) + 1, n - 1)
-    if j1 - j0 < 1:
-        j0, j1 = max(j1 - 1, 0), min(j0 + 1, n - 1)
-    return j0, j1
+    return max(int(lit[0]) - 1, 0), min(int(lit[-1]) + 1, n - 1)
 
 
 class Domain:
@@ -458,8 +455,6 @@ def _thin(points, spacing):
 
 
 PRE_DENSITY = 2.0 * math.sqrt(2.0)
-# A kernel too weak to matter at the peak still counts where it holds a dark zone's flux.
-PRUNE_FLUX = 1e-5
 
 
 def fit_lsq(fitter, levels=None, tolerance=0.008, relative_floor=None, model_tolerance=0.015, reconcile=True,
@@ -517,7 +512,7 @@ def _miss(levels, fitter, tolerance, model_tolerance, flux_tolerance=0.004):
 
 def _fit_lsq_once(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_weight=10.0,
                   prune=0.5, damp=1e-3, negative_flux=0.001, relative_floor=0.05, prune_weight=1e-3,
-                  model_tolerance=0.015, progress=None):
+                  prune_flux=1e-5, model_tolerance=0.015, progress=None):
     """Per-kernel least squares, level by level (see the module docstring).
 
     Besides the measured directions, a 1° watch lattice compares the kernel sum with the
@@ -602,8 +597,9 @@ def _fit_lsq_once(fitter, levels=None, tolerance=0.008, alpha0_deg=90.0, node_we
         coef = _flux_coefficients(d, centres, alpha, omp)
         target = fitter.flux_target - flux
         x = _constrained_lsq(rows, cols, vals, rhs, n, damp, coef=coef, target=target)
-        # Kernels that carry almost nothing are dropped and the rest refitted (memory).
-        small = (np.abs(x) < prune_weight * peak) & (np.abs(x) * coef < PRUNE_FLUX * fitter.flux_target)
+        # Kernels that carry almost nothing are dropped and the rest refitted (memory); one weak at
+        # the peak still counts where it holds a dark zone's flux (its ringing clamped is flux).
+        small = (np.abs(x) < prune_weight * peak) & (np.abs(x) * coef < prune_flux * fitter.flux_target)
         if ell > 0 and np.any(small) and not np.all(small):
             big = ~small
             remap = np.cumsum(big) - 1

@@ -66,6 +66,13 @@ def _gradient_textures(table, Texture2f, TensorXf):
     return [_octahedral_texture(table[..., k], Texture2f, TensorXf) for k in range(3)]
 
 
+def _cell(dr, UInt32, level, theta, phi):
+    """Index of the (θ, φ) cell of a level's grid that holds the folded direction (θ, φ + π)."""
+    a = dr.clip(UInt32(dr.floor(theta * (level["n_theta"] / math.pi))), 0, level["n_theta"] - 1)
+    c = dr.clip(UInt32(dr.floor(phi * (level["n_phi"] / (2 * math.pi)))), 0, level["n_phi"] - 1)
+    return a * level["n_phi"] + c
+
+
 def _in_cos_range(dr, u, lo, hi):
     """cos θ of the direction u within [lo, hi] (the measured range), without an arccosine."""
     cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
@@ -185,10 +192,9 @@ class Solid:
             self._stack_cache = [st for st in stacks if len(st.weight) and len(st.lists)]
         return self._stack_cache
 
-    def _device_buffers(self, Float, UInt32):
-        """Per level its cell grid and where its cells start in the merged offsets; the merged
-        arrays (every level's entries, weights, cell offsets and lists, one after another) in
-        ``self._merged``."""
+    def _merged_buffers(self, Float, UInt32):
+        """(per level its cell grid and where its cells start in the merged offsets, the merged
+        arrays: every level's entries, weights, cell offsets and lists, one after another)."""
         key = Float
         if key not in self._device:
             bufs, xyz, w, offsets, lists, inv = [], [], [], [], [], []
@@ -212,8 +218,7 @@ class Solid:
                               lists=UInt32(np.concatenate(lists).astype(np.uint32)),
                               inv_2omp=Float(np.array(inv, dtype=np.float32)))
             self._device[key] = (bufs, merged)
-        bufs, self._merged = self._device[key]
-        return bufs
+        return self._device[key]
 
     def _to_canonical_drjit(self, d):
         return _canonical_drjit(self.frame, d)
@@ -254,9 +259,7 @@ class Solid:
         else:
             total = Float(0.0)
             for b in self._level_buffers(Float, UInt32):
-                a = dr.clip(UInt32(dr.floor(theta * (b["n_theta"] / math.pi))), 0, b["n_theta"] - 1)
-                c = dr.clip(UInt32(dr.floor(phi * (b["n_phi"] / (2 * math.pi)))), 0, b["n_phi"] - 1)
-                cell = a * b["n_phi"] + c
+                cell = _cell(dr, UInt32, b, theta, phi)
                 start = dr.gather(UInt32, b["offsets"], cell, covered)
                 end = dr.gather(UInt32, b["offsets"], cell + 1, covered)
                 total = total + self._sum_cell(dr, Float, UInt32, b, f, start, end)
@@ -303,22 +306,16 @@ class Solid:
         give a range of entries, and one symbolic loop walks the ranges of all levels in turn (one
         loop, not one per level: a differentiated evaluation compiles one loop body and its
         reverse, not nine; 40 s → 29 s for the pose-gradient tests of tests/test_plugin_native)."""
-        bufs = self._device_buffers(Float, UInt32)
+        bufs, m = self._merged_buffers(Float, UInt32)
         if not bufs:
             return Float(0.0)
-        starts, counts = [], []
+        starts, ends, total = [], [], UInt32(0)
         for b in bufs:
-            a = dr.clip(UInt32(dr.floor(theta * (b["n_theta"] / math.pi))), 0, b["n_theta"] - 1)
-            c = dr.clip(UInt32(dr.floor(phi * (b["n_phi"] / (2 * math.pi)))), 0, b["n_phi"] - 1)
-            cell = a * b["n_phi"] + c + b["cell_base"]
-            start = dr.gather(UInt32, self._merged["offsets"], cell, active)
+            cell = _cell(dr, UInt32, b, theta, phi) + b["cell_base"]
+            start = dr.gather(UInt32, m["offsets"], cell, active)
             starts.append(start)
-            counts.append(dr.gather(UInt32, self._merged["offsets"], cell + 1, active) - start)
-        ends, total = [], UInt32(0)
-        for n in counts:
-            total = total + n
+            total = total + (dr.gather(UInt32, m["offsets"], cell + 1, active) - start)
             ends.append(total)
-        m = self._merged
         fx, fy, fz = f
 
         def cond(j, acc):
@@ -589,7 +586,7 @@ class BakedSolid:
         self.fit_time = solid.fit_time
         self._device = {}
         if tables is not None:            # from the reconstruction cache: no bake
-            self.table, self.octahedral, self.octahedral_grad = tables
+            (self.table, self.octahedral), self.octahedral_grad = tables, None
             dom = self.domain
             self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
             return
@@ -695,30 +692,19 @@ class BakedSolid:
         if key not in self._device:
             self._device[key] = _octahedral_texture(self.octahedral, Texture2f, TensorXf)
         tex = self._device[key]
-        grad = dr.grad_enabled(d) and (self.octahedral_grad is not None or not dr.flag(dr.JitFlag.SymbolicScope))
+        # Inside a symbolic loop with gradients (prb), the prepared gradient table differentiates.
+        grad = dr.grad_enabled(d) and self.octahedral_grad is not None
         u = self.solid._to_canonical_drjit(dr.detach(d) if grad else d)
         px, py = unit_to_octahedral(u)
         pos = Array2f(dr.fma(px, 0.5, 0.5), dr.fma(py, 0.5, 0.5))
         value = tex.eval(pos)[0]
         if grad:
-            value = self._with_gradient(dr, value, d, lambda: [t.eval(pos)[0] for t in
-                                                                self._gradient_textures(Texture2f, TensorXf)])
+            value = _gradient_value(dr, value, d, [t.eval(pos)[0] for t in self._gradient_textures(Texture2f, TensorXf)])
         dom = self.domain
         if dom.theta0 <= 0.0 and dom.theta1 >= math.pi:
             return value
         lo, hi = self.cos_range
         return dr.select(_in_cos_range(dr, u, lo, hi), value, 0.0)
-
-    def _with_gradient(self, dr, value, d, baked_gradient):
-        """The table's ``value`` (detached) with the derivative with respect to d of the kernel
-        solid itself where a kernel evaluation can be differentiated (outside symbolic loops:
-        ``photometric_direct``, ``design``), else of the baked gradient table (inside a
-        symbolic loop such as ``prb``'s, whose reverse pass cannot replay the kernel loop; without
-        a prepared table the caller keeps the table's own cell slopes)."""
-        if not dr.flag(dr.JitFlag.SymbolicScope):
-            exact = self.solid.evaluate_drjit(d)
-            return value + (exact - dr.detach(exact))
-        return _gradient_value(dr, value, d, baked_gradient())
 
     def _gradient_textures(self, Texture2f, TensorXf):
         key = ("gradient", Texture2f)
@@ -727,6 +713,17 @@ class BakedSolid:
         return self._device[key]
 
     def evaluate_drjit(self, d, active=True):
+        """The table's value. Differentiated with respect to d where Dr.Jit can differentiate a
+        kernel loop (outside symbolic loops: photometric_direct, design), the derivative is the
+        kernel solid's; inside one (prb's, whose reverse pass cannot replay a nested loop), the
+        prepared gradient table's, else the table's own cell slopes."""
+        import drjit as dr
+        if dr.grad_enabled(d) and not dr.flag(dr.JitFlag.SymbolicScope):
+            exact = self.solid.evaluate_drjit(d)
+            return self._evaluate_table_drjit(dr.detach(d), active) + (exact - dr.detach(exact))
+        return self._evaluate_table_drjit(d, active)
+
+    def _evaluate_table_drjit(self, d, active=True):
         import drjit as dr
         if self.octahedral is not None:
             return self._evaluate_octahedral_drjit(d, active)
