@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import PhotometryWarning
 
-VERSION = 6
+VERSION = 7
 
 
 def directory():

@@ -222,20 +222,24 @@ def _flux_coefficients_rotational(domain, centres, alpha, omp):
 
 
 class _NormalEquations:
-    """Damped normal equations (AᵀA + λ²I) x = y of a sparse A (rows, cols, vals),
-    solved by Jacobi-preconditioned conjugate gradients."""
+    """Damped normal equations (AᵀA + λ²I) x = y of a sparse A (rows, cols, vals; repeated
+    entries add up), solved by Jacobi-preconditioned conjugate gradients. AᵀA is formed once
+    (scipy.sparse): a product with it costs a seventh of Aᵀ(A x) in numpy (measured on the
+    largest level of a 73 × 361 road lantern file: 0.8 ms against 6.4 ms, 150 a solve)."""
 
     def __init__(self, rows, cols, vals, m, n, damp):
-        self.rows, self.cols, self.vals, self.m, self.n = rows, cols, vals, m, n
+        from scipy import sparse
+        self.a = sparse.csr_matrix((vals, (rows, cols)), shape=(m, n))
+        self.normal = (self.a.T @ self.a).tocsr()
+        self.n = n
         self.damp2 = damp * damp
-        self.diag = np.bincount(cols, vals * vals, minlength=n) + self.damp2
+        self.diag = self.normal.diagonal() + self.damp2
 
     def apply(self, x):
-        ax = np.bincount(self.rows, self.vals * x[self.cols], minlength=self.m)
-        return np.bincount(self.cols, self.vals * ax[self.rows], minlength=self.n) + self.damp2 * x
+        return self.normal @ x + self.damp2 * x
 
     def rmatvec(self, b):
-        return np.bincount(self.cols, self.vals * b[self.rows], minlength=self.n)
+        return self.a.T @ b
 
     def solve(self, y, iters=150, tol=1e-6):
         x = np.zeros(self.n)
@@ -436,7 +440,8 @@ def _thin(points, spacing):
     """Indices of a subset with at most one point per cell of size `spacing` (radians)."""
     h = max(spacing, 1e-9)
     cells = np.floor((points + 1.0) / h).astype(np.int64)
-    _, first = np.unique(cells, axis=0, return_index=True)
+    n = int(np.ceil(2.0 / h)) + 2              # one integer per cell: a 1-D unique is far cheaper
+    _, first = np.unique((cells[:, 0] * n + cells[:, 1]) * n + cells[:, 2], return_index=True)
     return np.sort(first)
 
 

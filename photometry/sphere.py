@@ -40,50 +40,77 @@ def one_minus_cos(alpha):
     return 2.0 * np.sin(0.5 * alpha) ** 2
 
 
-def pairs(points, centres, omp):
-    """All (point, centre) pairs closer than the kernel support, 1 − p = omp.
-
-    Returns (pi, ci, s) with s = (t − p)/(1 − p) ∈ (0, 1], computed from the chord
-    |X − Y|² = 2(1 − t) so narrow kernels keep their precision.
-    """
-    if len(points) == 0 or len(centres) == 0:
-        e = np.zeros(0, dtype=np.int64)
-        return e, e, np.zeros(0)
+def _near_rounds(points, centres, omp):
+    """(pi, ci, s) of the (point, centre) pairs closer than the kernel support, in 27 rounds (one
+    per neighbour cell of a grid whose cells are the support's chord): see ``pairs``."""
     h = math.sqrt(2.0 * omp)                   # chord of the support radius
     n = int(math.ceil(2.0 / h)) + 3
     cc = np.floor((centres + 1.0) / h).astype(np.int64) + 1
     key = (cc[:, 0] * n + cc[:, 1]) * n + cc[:, 2]
     order = np.argsort(key, kind="stable")
     sorted_key = key[order]
+    # Components as contiguous 1-D arrays, the centres in cell order: numpy gathers rows of an
+    # (n, 3) array several times slower than three 1-D takes (the search's main cost).
+    cx, cy, cz = (np.ascontiguousarray(centres[order, k]) for k in range(3))
+    px, py, pz = (np.ascontiguousarray(points[:, k]) for k in range(3))
     cp = np.floor((points + 1.0) / h).astype(np.int64) + 1
     # Points share cells: search the centres once per distinct point cell and neighbour, not
     # once per point (the same pairs in the same order, at a fraction of the searches).
     cells, inverse = np.unique((cp[:, 0] * n + cp[:, 1]) * n + cp[:, 2], return_inverse=True)
     inverse = inverse.reshape(-1)
-    out_p, out_c, out_s = [], [], []
+    index = np.arange(len(points))
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
             for dz in (-1, 0, 1):
                 k = cells + (dx * n + dy) * n + dz
                 lo_cell = np.searchsorted(sorted_key, k, "left")
-                lo = lo_cell[inverse]
                 cnt = (np.searchsorted(sorted_key, k, "right") - lo_cell)[inverse]
                 total = int(cnt.sum())
                 if total == 0:
                     continue
-                pi = np.repeat(np.arange(len(points)), cnt)
-                offs = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-                ci = order[np.repeat(lo, cnt) + offs]
-                d = points[pi] - centres[ci]
-                s = 1.0 - np.einsum("ij,ij->i", d, d) / (2.0 * omp)
-                keep = s > 0.0
-                out_p.append(pi[keep])
-                out_c.append(ci[keep])
-                out_s.append(s[keep])
-    if not out_p:
+                # each candidate's point, and its place in the sorted centres (the point's range)
+                pi = np.repeat(index, cnt)
+                at = np.arange(total) - (np.cumsum(cnt) - cnt - lo_cell[inverse])[pi]
+                ddx = px[pi] - cx[at]
+                ddy = py[pi] - cy[at]
+                ddz = pz[pi] - cz[at]
+                s = 1.0 - (ddx * ddx + ddy * ddy + ddz * ddz) / (2.0 * omp)
+                keep = np.flatnonzero(s > 0.0)
+                yield pi[keep], order[at[keep]], s[keep]
+
+
+def pairs(points, centres, omp):
+    """All (point, centre) pairs closer than the kernel support, 1 − p = omp.
+
+    Returns (pi, ci, s) with s = (t − p)/(1 − p) ∈ (0, 1], computed from the chord
+    |X − Y|² = 2(1 − t) so narrow kernels keep their precision.
+    """
+    rounds = list(_near_rounds(points, centres, omp)) if len(points) and len(centres) else []
+    if not rounds:
         e = np.zeros(0, dtype=np.int64)
         return e, e, np.zeros(0)
-    return np.concatenate(out_p), np.concatenate(out_c), np.concatenate(out_s)
+    return tuple(np.concatenate(parts) for parts in zip(*rounds))
+
+
+DENSE_OMP = 0.1      # wider kernels (α > 26°) reach over 5 % of the sphere: all pairs in blocks
+
+
+def kernel_sum(points, centres, weights, omp, block=1 << 21):
+    """Σ over centres of weight · s² at each point (s as in ``pairs``), without keeping the pairs.
+    Wide kernels are summed densely over blocks of points (s = 1 − (1 − t)/omp: for these
+    supports the cosine t loses nothing), which is twice as fast as the search there."""
+    out = np.zeros(len(points))
+    if not (len(points) and len(centres)):
+        return out
+    if omp < DENSE_OMP:
+        for pi, ci, s in _near_rounds(points, centres, omp):
+            out += np.bincount(pi, weights[ci] * (s * s), minlength=len(points))
+        return out
+    step = max(1, block // len(centres))
+    for a in range(0, len(points), step):
+        s = np.maximum(1.0 - (1.0 - points[a:a + step] @ centres.T) / omp, 0.0)
+        out[a:a + step] = (s * s) @ weights
+    return out
 
 
 def tangent_frames(c):
@@ -107,6 +134,6 @@ def evaluate_levels(domain, levels, u_folded):
     """The raw kernel sum of fitted levels at folded canonical unit vectors (float64)."""
     out = np.zeros(len(u_folded))
     for lv in levels:
-        pi, ci, k = level_matrix(domain, u_folded, lv.centres, lv.omp)
-        out += np.bincount(pi, lv.weight[ci] * k, minlength=len(u_folded))
+        entries, owner = domain.images(lv.centres)
+        out += kernel_sum(u_folded, entries, lv.weight[owner], lv.omp)
     return out
