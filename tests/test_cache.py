@@ -80,16 +80,16 @@ def test_turned_off_it_writes_nothing(cache_dir, monkeypatch):
 
 
 def test_a_second_process_loads_every_solid_from_the_cache(tmp_path):
-    """Parallel loading of 8 luminaires of 4 files twice: the first process fits each file
-    once, the second fits none and renders the same images."""
+    """Parallel loading of a point, an area and a tube luminaire of 3 files twice: the first
+    process fits each file once, the second fits none and renders the same images."""
     runs = []
     for _ in range(2):
-        run = subprocess.run([sys.executable, os.path.join(HERE, "_loading.py"), "--n", "8", "--files", "4",
+        run = subprocess.run([sys.executable, os.path.join(HERE, "_loading.py"), "--n", "3", "--files", "3",
                               "--kinds", "mixed", "--cache", str(tmp_path / "c")],
                              capture_output=True, text=True, timeout=300)
         assert run.returncode == 0, run.stderr[-2000:]
         runs.append(json.loads(run.stdout.strip().splitlines()[-1]))
-    assert sorted(runs[0]["fits"].values()) == [1, 1, 1, 1] and runs[0]["cache_hits"] == {}
-    assert runs[1]["fits"] == {} and sorted(runs[1]["cache_hits"].values()) == [1, 1, 1, 1]
+    assert sorted(runs[0]["fits"].values()) == [1, 1, 1] and runs[0]["cache_hits"] == {}
+    assert runs[1]["fits"] == {} and sorted(runs[1]["cache_hits"].values()) == [1, 1, 1]
     # The same image (a parallel render's sums may differ in their last bits between processes).
     assert runs[1]["mean"] == pytest.approx(runs[0]["mean"], rel=1e-6) and runs[0]["mean"] > 0

@@ -14,9 +14,9 @@ import mitsuba as mi
 import drjit as dr
 from conftest import SCENES, bundled_scenes
 from photometry.closed_forms import disk_parallel, lambert_polygon, occluded_rectangle
+from _rays import Estimate, camera_rays, difference
 from _sources import DISK, RECEIVERS, RECT, RECT_VERTS
 
-LUMA = np.array([0.2126, 0.7152, 0.0722])
 
 
 pytestmark = pytest.mark.usefixtures("rgb")
@@ -182,25 +182,28 @@ SCENE_FILES = bundled_scenes()
 MC_SCENE_FILES = [f for f in SCENE_FILES if f not in ("office_lambert.xml", "street_lambert.xml")]
 
 
-def render_file(name, integrator, spp, res=24, seed=0):
-    scene = mi.load_file(os.path.join(SCENES, name), res=res)
-    return np.array(mi.render(scene, integrator=mi.load_dict(integrator), spp=spp, seed=seed))[..., :3] @ LUMA
-
-
 @pytest.mark.parametrize("name", MC_SCENE_FILES)
 def test_agrees_with_monte_carlo_on_every_scene(name):
-    """Same seed and spp, so both integrators use the same pixel sample positions: the image
-    mean of a 24×24 render moves by 1–2 % between seeds from the coverage of small, bright
-    features (measured), which this cancels; what is left is the Monte Carlo lighting noise
-    (measured at most 1.1 % for direct, 1.8 % with one indirect bounce). Directly visible
-    sources are hidden for the same reason."""
-    ours = render_file(name, {"type": "photometric_direct", "hide_emitters": True}, spp=128)
-    mc = render_file(name, {"type": "direct", "hide_emitters": True}, spp=128)
-    assert abs(ours.mean() / mc.mean() - 1) < 0.02
-    with_indirect = render_file(name, {"type": "photometric_direct", "hide_emitters": True, "indirect": True,
-                                       "max_depth": 2}, spp=128)
-    path = render_file(name, {"type": "path", "max_depth": 3, "hide_emitters": True}, spp=128)
-    assert abs(with_indirect.mean() / path.mean() - 1) < 0.03
+    """Both integrators see the same camera rays (16 per pixel of a 24 × 24 view), so the
+    coverage of small, bright features, which moves the image mean by 1–2 % between pixel
+    sample sets (measured), cancels; the Monte Carlo side is traced in batches of 8 until the
+    standard error of the difference is below 0.5 % (at most 256 traces a ray: the street's 20
+    lanterns chosen uniformly need them, its image mean spreading ±5 % between seeds at 128 spp).
+    The difference must be within 4 standard errors plus what the deterministic walk is known to
+    leave: 1 % direct (measured at most +0.6 %, the Lambertian tube's leaf-centre radiance),
+    1.5 % with one indirect bounce (measured: office panels +1.0 ± 0.5 % and +1.2 ± 0.6 %, the
+    Lambertian tube −0.8 ± 0.15 %). Directly visible sources are hidden."""
+    scene = mi.load_file(os.path.join(SCENES, name), res=24)
+    ray = camera_rays(scene)
+    ours = Estimate(scene, {"type": "photometric_direct", "hide_emitters": True}, ray, deterministic=True)
+    mc = Estimate(scene, {"type": "direct", "hide_emitters": True}, ray, seed=1000)
+    diff, se = difference(mc, ours)
+    assert abs(diff) <= 4 * se + 0.01, (diff, se, mc.repeats)
+    with_indirect = Estimate(scene, {"type": "photometric_direct", "hide_emitters": True, "indirect": True,
+                                     "max_depth": 2}, ray, seed=2000)
+    path = Estimate(scene, {"type": "path", "max_depth": 3, "hide_emitters": True}, ray, seed=3000)
+    diff, se = difference(with_indirect, path)
+    assert abs(diff) <= 4 * se + 0.015, (diff, se, path.repeats)
 
 
 def test_bad_settings_are_clear_errors():

@@ -15,6 +15,7 @@ import pytest
 
 from conftest import SCENES, T
 from _checks import direction_test, edit_and_render
+from _rays import camera_rays, trace
 
 WALL = os.path.join(SCENES, "luminaires", "wallwasher.ies")
 TROFFER = os.path.join(SCENES, "luminaires", "troffer.ies")
@@ -107,25 +108,27 @@ def test_photometric_direct_counts_the_panels_work_as_the_rectangles():
 @pytest.mark.parametrize("options", [{}, {"selection": "uniform"}], ids=["tree", "uniform"])
 def test_selection_is_unbiased_with_mis_and_the_tree_beats_separate_emitters(options, filename):
     """Mitsuba's direct integrator with one emitter and one BSDF sample (MIS: pdf_direction of
-    the panel a BSDF ray hits), 16 seeds × 16 spp, against photometric_direct at the same seeds
-    with point_ratio 50 (by default it takes a panel farther than 5 sizes as a point, the lighting
-    five-times rule: −0.65 % on these wall-washers' floor, measured; at 50, +0.07 ± 0.04 %): the
-    mean difference within 3 standard errors (and, for the wall-washers, 0.2 % for the walk's
-    leaf-centre radiance); the six separate rectangles alike. With the tree, the MSE at least 3×
-    lower than the separate rectangles' (Mitsuba's uniform choice of emitter; measured 300×
-    Lambertian, 30× wall-washers; uniform selection: the same MSE as separate emitters)."""
+    the panel a BSDF ray hits), 16 independent traces of the camera rays of a 32 × 32 view at 16
+    a pixel, against photometric_direct on the same rays with point_ratio 50 (by default it
+    takes a panel farther than 5 sizes as a point, the lighting five-times rule: −0.65 % on
+    these wall-washers' floor, measured; at 50, +0.07 ± 0.04 %): the mean difference within 3
+    standard errors (and, for the wall-washers, 0.2 % for the walk's leaf-centre radiance); the
+    six separate rectangles alike. With the tree, the per-pixel MSE (against photometric_direct
+    on each pixel's rays) at least 3× lower than the separate rectangles' (Mitsuba's uniform
+    choice of emitter; measured 300× Lambertian, 30× wall-washers; uniform selection: the same
+    MSE as separate emitters)."""
     out = {}
     slack = 1e-5 if filename is None else 2e-3
+    pixels, per_pixel, seeds = 32 * 32, 16, 16
     for name, lights in (("separate", rectangles(filename)), ("panels", panels(filename, **options))):
         s = scene(lights, box=False)
-        means, errs = [], []
-        for k in range(16):
-            img = render(s, {"type": "direct", "emitter_samples": 1, "bsdf_samples": 1}, 16, seed=k)
-            ref = render(s, {"type": "photometric_direct"}, 16, seed=k)        # the same pixel positions
-            means.append(img.mean())
-            errs.append(((img - ref) ** 2).mean())
-        out[name] = dict(mean=np.mean(means), se=np.std(means, ddof=1) / 4.0, mse=np.mean(errs))
-    exact = render(s, {"type": "photometric_direct", "point_ratio": 50.0}, 16, seed=99).mean()
+        ray = camera_rays(s, res=32, per_pixel=per_pixel)
+        img = trace(s, {"type": "direct", "emitter_samples": 1, "bsdf_samples": 1}, ray, repeats=seeds)
+        ref = trace(s, {"type": "photometric_direct"}, ray)[0].reshape(pixels, per_pixel).mean(-1)
+        means = img.mean(axis=1)
+        mse = ((img.reshape(seeds, pixels, per_pixel).mean(-1) - ref) ** 2).mean()
+        out[name] = dict(mean=means.mean(), se=means.std(ddof=1) / np.sqrt(seeds), mse=mse)
+    exact = trace(s, {"type": "photometric_direct", "point_ratio": 50.0}, ray).mean()
     for name, r in out.items():
         assert abs(r["mean"] - exact) <= 3 * r["se"] + slack * exact, (name, exact, out)
     if options.get("selection", "tree") == "tree":
