@@ -38,25 +38,37 @@ class Estimate:
 
     def __init__(self, scene, integrator, ray, deterministic=False, batch=8, seed=0):
         self.scene, self.integrator, self.ray, self.batch = scene, integrator, ray, batch
-        self.deterministic, self.seed, self.total, self.repeats = deterministic, seed, 0.0, 0
+        self.deterministic, self.seed, self.batches = deterministic, seed, []
         self.more()
 
     def more(self):
-        if self.deterministic and self.repeats:
+        if self.deterministic and self.batches:
             return
         r = 1 if self.deterministic else self.batch
-        self.total = self.total + trace(self.scene, self.integrator, self.ray, r, self.seed + self.repeats).sum(0)
-        self.repeats += r
+        self.batches.append(trace(self.scene, self.integrator, self.ray, r, self.seed + len(self.batches)).mean(0))
+
+    @property
+    def repeats(self):
+        return len(self.batches) * (1 if self.deterministic else self.batch)
 
     @property
     def per_ray(self):
-        return self.total / self.repeats
+        return np.mean(self.batches, axis=0)
+
+    @property
+    def variance(self):
+        """Variance of the image mean from the spread of the batches' means (none known from one)."""
+        if self.deterministic:
+            return 0.0
+        if len(self.batches) < 2:
+            return np.inf
+        return np.var([b.mean() for b in self.batches], ddof=1) / len(self.batches)
 
 
 def difference(a, b, rel_se=0.01, cap=64):
     """The relative difference of two estimates' image means and its standard error (from the
-    per-ray differences), the Monte Carlo ones traced further until that error is below
-    ``rel_se`` or each has ``cap`` repeats."""
+    per-ray differences); the noisier Monte Carlo estimate is traced further until that error is
+    below ``rel_se`` or each has ``cap`` repeats."""
     while True:
         d = a.per_ray - b.per_ray
         scale = b.per_ray.mean()
@@ -64,5 +76,4 @@ def difference(a, b, rel_se=0.01, cap=64):
         noisy = [e for e in (a, b) if not e.deterministic and e.repeats < cap]
         if se <= rel_se or not noisy:
             return d.mean() / scale, se
-        for e in noisy:
-            e.more()
+        max(noisy, key=lambda e: e.variance).more()

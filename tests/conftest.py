@@ -96,21 +96,17 @@ SHARED_FITS = {"test_reconstruction.py", "test_reconstruction_unseen.py"}
 
 
 # The tests kept above ~20 s on a cold 2-core machine (.ci/run's --durations lists them): each is
-# the smallest case that shows its property (a corpus file's fit, a design that must meet its
-# target, a comparison with Monte Carlo at its noise level). ``pytest -m "not slow"`` skips them.
+# the smallest case that shows its property (a design that must meet its target, a comparison with
+# Monte Carlo at its noise level, a differentiated walk's compilation). ``pytest -m "not slow"`` skips them.
 SLOW = {
-    "test_reconstruction.py::test_reproduces_measured_directions_and_flux[" + name + "]"
-    for name in ("eulumdat-rs__OutdoorRoadway_IES_OS_8988-2022_03_AM01_60W_4000K.ies",
-                 "eulumdat-rs__Preliminar_Interlab_IPT_fotometria_1.ies", "iesviewer360__LTD0110301.ies",
-                 "iesviewer360__LDP0109501.ies")
-} | {
     "test_design.py::test_objective_gradients_match_central_differences_in_the_office[llvm_ad_spectral]",
-    "test_design.py::test_objective_gradients_match_central_differences_in_the_office[llvm_ad_rgb]",
     "test_design.py::test_office_design_meets_en12464_with_less_flux_than_the_baseline",
-    "test_design.py::test_an_infeasible_street_target_is_reported_with_the_best_compromise",
+    "test_design.py::test_office_designed_on_total_light_meets_it_with_less_flux",
     "test_direct_integrator.py::test_agrees_with_monte_carlo_on_every_scene[office_panels.xml]",
-    "test_direct_integrator.py::test_agrees_with_monte_carlo_on_every_scene[tube_photometric.xml]",
-    "test_direct_integrator.py::test_agrees_with_monte_carlo_on_every_scene[tube_lambert.xml]",
+    "test_direct_integrator.py::test_agrees_with_monte_carlo_on_every_scene[area_disk_photometric.xml]",
+    "test_plugin_native.py::test_pose_and_scale_gradients_of_photometric_direct_match_finite_differences",
+    "test_rotation_gradients.py::test_point_rotation_gradients_match_central_differences["
+    "eulumdat-rs__4058075580664_FL_MAX_LUM_1200W_757_SYM_10_WAL.ldt-combined]",
 }
 
 

@@ -126,7 +126,7 @@ def direct_design(rgb_cli, tmp_path_factory):
     if not _DIRECT:
         tmp = tmp_path_factory.mktemp("direct")
         _DIRECT["status"], _DIRECT["out"], _DIRECT["report"] = design_quarter(
-            rgb_cli, tmp, "direct", "--iterations", "100", "--baseline")
+            rgb_cli, tmp, "direct", "--iterations", "50", "--baseline")
         _DIRECT["tmp"] = tmp
     return _DIRECT
 

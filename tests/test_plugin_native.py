@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import emitters
-from conftest import SCENES, T, real_path
+from conftest import SCENES, T, real_files, real_path
 from _checks import edit_and_render
 
 WALL = f"{SCENES}/luminaires/wallwasher.ies"
@@ -180,11 +180,11 @@ def gradients(path, integrator, base=(0.2, 1.5, 20.0, 1.0), steps=(1e-2, 1e-2, 0
     return np.array([float(dr.grad(v)[0]) for v in (x, z, tilt, scale)]), np.array(fd)
 
 
-@pytest.mark.parametrize("name", ["wallwasher.ies", "cu-calc__3.IES"])
-def test_pose_and_scale_gradients_of_photometric_direct_match_finite_differences(name):
-    """On a floor under an asymmetric file (the bundled wall-washer, and a real one with no
-    symmetry from the corpus)."""
-    path = WALL if name == "wallwasher.ies" else real_path(name)
+def test_pose_and_scale_gradients_of_photometric_direct_match_finite_differences():
+    """On a floor under an asymmetric file: a real one with no symmetry from the corpus, else
+    the bundled wall-washer (each costs a differentiated walk's compilation, ~20 s on a cold
+    2-core machine; prb below checks both)."""
+    path = real_path("cu-calc__3.IES") if real_files() else WALL
     ad, fd = gradients(path, {"type": "photometric_direct"})
     assert np.all(np.abs(fd) > 1e-3)
     np.testing.assert_allclose(ad, fd, rtol=0.02)
