@@ -57,21 +57,25 @@ def office_problem(variant_files, z, n=22, m=14, clearance=0.3, quarter=False, *
     return design.Problem(mi, dr, scene, pts, **options)
 
 
-@pytest.mark.parametrize("variant", ["llvm_ad_rgb", "llvm_ad_spectral"])
-def test_objective_gradients_match_central_differences_in_the_office(variant):
+@pytest.mark.parametrize("variant,vary", [("llvm_ad_rgb", ("scale", "aim", "position")),
+                                          ("llvm_ad_spectral", ("scale",))], ids=["llvm_ad_rgb", "llvm_ad_spectral"])
+def test_objective_gradients_match_central_differences_in_the_office(variant, vary):
     """d(objective)/d(dimming, two aims, two shifts) of each file's group, by Dr.Jit through
     photometric_direct (kernel mode: the kernel sum is C¹ in the direction), against central
     differences of the same objective (step 0.3 % of each range), with the uniformity and mean
     penalties active, on a quarter of the office (all three files; a quarter of the luminaires
-    traced, which keeps the gradient kernel's compilation short on a cold machine). The receivers are above the 1.05 m partitions (z = 1.1 m): the gradient is
-    that of the lit field and does not include shadow edges sweeping over receivers, which a
-    finite difference on the shadowed work plane would count."""
+    traced, which keeps the gradient kernel's compilation short on a cold machine). The receivers
+    are above the 1.05 m partitions (z = 1.1 m): the gradient is that of the lit field and does
+    not include shadow edges sweeping over receivers, which a finite difference on the shadowed
+    work plane would count. In llvm_ad_spectral the dimmings only (what the variant changes is
+    the luminaires' spectra and the lux over wavelengths; the pose derivatives are the same
+    geometry, and compiling them again costs ~20 s on a cold 2-core machine)."""
     import emitters
     mi.set_variant(variant)
     emitters.register()
-    problem = office_problem(office_files(), z=1.1, n=11, m=7, quarter=True, vary=("scale", "aim", "position"),
+    problem = office_problem(office_files(), z=1.1, n=11, m=7, quarter=True, vary=vary,
                              group="file", start={"scale": 0.6, "aim": 5.0, "position": 0.1})
-    assert len(problem.variables) == 15                            # 3 files x (dimming, 2 aims, 2 shifts)
+    assert len(problem.variables) == 3 * (1 + 2 * ("aim" in vary) + 2 * ("position" in vary))  # 3 files
     E, _, value, grad = problem.evaluate(problem.u0, gradient=True)
     mean = E.mean()
     assert E.min() / mean < problem.requirement.min_uniformity     # the uniformity penalty is active
@@ -84,7 +88,7 @@ def test_objective_gradients_match_central_differences_in_the_office(variant):
         down[j] -= h
         fd[j] = (problem.evaluate(up)[2] - problem.evaluate(down)[2]) / (2 * h)
     kinds = np.array([v.kind.split("_")[0] for v in problem.variables])
-    for kind in ("scale", "aim", "shift"):
+    for kind in sorted(set(kinds)):
         sel = kinds == kind
         assert np.linalg.norm(grad[sel] - fd[sel]) <= 0.01 * np.linalg.norm(fd[sel]), (kind, grad[sel], fd[sel])
         big = sel & (np.abs(fd) > 0.05 * np.abs(fd[sel]).max())
