@@ -18,16 +18,17 @@ from emitters.tools.illuminance import compute
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TIMEOUT_S = 300
-# Each property at the smallest N that shows it: 3 and 8 luminaires of one file, and of four
-# files of every kind (mixed: points, areas and tubes; areas and tubes are traced one by one, so
-# a larger mixed scene only adds compile time), race for the fits; 64 points of one file; a real
-# lighting scene's count once (256 points of four files, which photometric_direct walks as one
-# gathered loop), and as one photometric_array at 64, its tree built at first use.
-# n = 3 loads XML first, n = 8 a dict first (and is photometric_direct's gathered walk): between
-# them every order, kind and file count. Points of four files at 3 and 8 added nothing that the
-# mixed scenes (whose points race with areas and tubes) and the 256 points do not check, and
-# n = 2 nothing that 3 does not.
-CASES = [(n, files, kinds) for kinds, files in (("point", 1), ("mixed", 4)) for n in (3, 8)]
+# Each property at the smallest N that shows it: 3 and 8 points of one file, and 3 and 4
+# luminaires of four files of every kind (mixed: points, areas and tubes; areas and tubes are
+# traced one by one, so a larger mixed scene only adds compile time), race for the fits; 64
+# points of one file; a real lighting scene's count once (256 points of four files, which
+# photometric_direct walks as one gathered loop), and as one photometric_array at 64, its tree
+# built at first use. n = 3 and 64 load XML first, the others a dict first; 8 points are
+# photometric_direct's gathered walk. Points of four files at 3 and 8 added nothing that the mixed
+# scenes (whose points race with areas and tubes) and the 256 points do not check, a mixed scene
+# of 8 nothing that 4 (every kind, four files, a dict first) does not, and n = 2 nothing that 3
+# does not.
+CASES = [(3, 1, "point"), (8, 1, "point"), (3, 4, "mixed"), (4, 4, "mixed")]
 CASES += [(64, 1, "point"), (256, 4, "point"), (64, 4, "array")]
 
 
