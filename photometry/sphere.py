@@ -98,7 +98,8 @@ DENSE_OMP = 0.1      # wider kernels (α > 26°) reach over 5 % of the sphere: a
 def kernel_sum(points, centres, weights, omp, block=1 << 21):
     """Σ over centres of weight · s² at each point (s as in ``pairs``), without keeping the pairs.
     Wide kernels are summed densely over blocks of points (s = 1 − (1 − t)/omp: for these
-    supports the cosine t loses nothing), which is twice as fast as the search there."""
+    supports the cosine t loses nothing): 9× faster than the search at α = 90°, 3× at 45°
+    (measured; about even at the 26° threshold)."""
     out = np.zeros(len(points))
     if not (len(points) and len(centres)):
         return out

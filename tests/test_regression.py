@@ -22,10 +22,10 @@ NAMES = sorted(TOLERANCES)          # the scenes with a reference (a user's own 
 pytestmark = pytest.mark.usefixtures("rgb")
 
 
-def render(name, seed, res=None, sampler=None, spp=None, **params):
-    """The scene at its reference's resolution, sampler and spp unless given."""
+def render(name, seed, spp=None, **params):
+    """The scene at its reference's resolution and sampler, at its spp unless given."""
     t = TOLERANCES[name]
-    scene = mi.load_file(os.path.join(SCENES, name), res=res or t["res"], sampler=sampler or t["sampler"], **params)
+    scene = mi.load_file(os.path.join(SCENES, name), res=t["res"], sampler=t["sampler"], **params)
     return np.array(mi.render(scene, spp=spp or t["spp"], seed=seed))
 
 
@@ -57,8 +57,7 @@ def test_scene_matches_reference_and_a_one_percent_change_fails(name):
     assert ok, f"{name}: mean {mean:+.4%}, block relmse {block:.3g} vs {TOLERANCES[name]}"
     ok, mean, _ = check(name, render(name, seed=1001))               # another seed: still passes
     assert ok, f"{name}, seed 1001: mean {mean:+.4%}"
-    small = dict(spp=16)
-    brighter = render(name, seed=7, scale="1.01", **small)
-    np.testing.assert_allclose(brighter, 1.01 * render(name, seed=7, **small), rtol=1e-5, atol=1e-6 * brighter.max())
+    brighter = render(name, seed=7, spp=16, scale="1.01")
+    np.testing.assert_allclose(brighter, 1.01 * render(name, seed=7, spp=16), rtol=1e-5, atol=1e-6 * brighter.max())
     ok, mean, _ = check(name, 1.01 * img)
     assert not ok and mean > 0.005, f"{name}: a 1 % brighter luminaire went unnoticed (mean {mean:+.4%})"
