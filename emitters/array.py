@@ -45,6 +45,8 @@ from .plugin import direction_sample, surface_interaction, variant_class
 from .properties import choice, plugin_error, texture_arrays
 from .sampling.directions import shifted
 from .sampling.frames import from_frame, to_frame
+from .sampling import lightgrid
+from .sampling.lightgrid import LightGrid
 from .sampling.lighttree import EPSILON_COS, LightTree, build, profile
 
 PLUGIN = "photometric_array"
@@ -87,7 +89,7 @@ class PhotometricArray:
     def __init__(self, props):
         mi.Emitter.__init__(self, props)
         self.m_flags = mi.EmitterFlags.DeltaPosition
-        self.selection = choice(props, PLUGIN, "selection", ("tree", "exact", "uniform"), "tree")
+        self.selection = choice(props, PLUGIN, "selection", ("grid", "tree", "exact", "uniform"), "grid")
         self.cluster = props.get("cluster", 16)
         if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
             raise plugin_error(PLUGIN, "cluster", f"must be an integer in 1..64, got {self.cluster!r}")
@@ -129,7 +131,8 @@ class PhotometricArray:
                 keys[key] = len(self.kinds)
                 self.kinds.append(em)             # a representative: its solid, sampler, texture
             kind_of.append(keys[key])
-        self.kind = mi.UInt32(np.array(kind_of, dtype=np.uint32))
+        self.kind_of = np.array(kind_of, dtype=np.uint32)
+        self.kind = mi.UInt32(self.kind_of)
         self.luminance = np.array([self._luminance(em) for em in ems])
         self.luma = mi.Float(self.luminance.astype(np.float32))
         dr.make_opaque(self.position, *self.rows, self.factor, self.kind, self.luma)
@@ -145,15 +148,28 @@ class PhotometricArray:
         flux = self.fluxes()
         self.flux_distribution = mi.DiscreteDistribution(
             mi.Float((flux if flux.sum() > 0 else np.ones(len(ems))).astype(np.float32)))
-        self.tree = None
-        if self.selection == "tree":
+        self.tree = self.grid = None
+        if self.selection in ("tree", "grid"):
             # Read from the members (evaluated), not from self.position: this may run inside
             # Mitsuba's symbolic call, where the concatenated arrays cannot be read back.
             pos = np.array([[float(dr.detach(em.position[c])[0]) for c in range(3)] for em in ems])
-            axes = np.array([[float(dr.detach(em.rows[2][c])[0]) for c in range(3)] for em in ems])
-            self.tree = LightTree(build(pos, axes, self.luminance, [solid_profile(em.solid) for em in ems],
-                                        cluster=self.cluster))
+            rows = np.array([[[float(dr.detach(em.rows[r][c])[0]) for c in range(3)] for r in range(3)] for em in ems])
+            if self.selection == "tree":
+                self.tree = LightTree(build(pos, rows[:, 2], self.luminance,
+                                            [solid_profile(em.solid) for em in ems], cluster=self.cluster))
+            else:
+                self.grid = LightGrid(lightgrid.build(pos, rows, self.luminance, self._candela_numpy))
         self.prepared = True
+
+    def _candela_numpy(self, x, y, z):
+        """Candela of every member toward its local directions (arrays (P, N)), from each
+        file's ``candela_table`` (the grid's weights)."""
+        out = np.ones(x.shape, dtype=np.float32)
+        for k, em in enumerate(self.kinds):
+            if em.luminaire is not None:
+                mine = self.kind_of == k
+                out[:, mine] = lightgrid.table_lookup(lightgrid.candela_table(em.solid), x[:, mine], y[:, mine], z[:, mine])
+        return out
 
     def _luminance(self, em):
         """Y of a member's colour × scale × colour norm (candela per unit candela of its file)."""
@@ -270,6 +286,9 @@ class PhotometricArray:
             index, prob, _ = LightTree.stream_pick(lambda i: self._weight(it, i, active), mi.UInt32(n_members),
                                                    lambda j: j, sample.x, active)
             return index, prob, None
+        if self.selection == "grid":
+            index, prob, _ = self.grid.sample(it.p, it.n, sample.x, lambda i: self._weight(it, i, active), active)
+            return index, prob, None
         # The tree uses sample.x, the choice inside its leaf sample.y (fresh bits).
         node, _, prob = self.tree.sample(it.p, it.n, sample.x, active)
         count = dr.gather(mi.UInt32, self.tree.count, node, active)
@@ -289,6 +308,9 @@ class PhotometricArray:
             weights = [self._weight(it, mi.UInt32(i), active) for i in range(n_members)]
             total = sum(weights[1:], weights[0])
             return [k * dr.select(total > 0, dr.rcp(total), 0.0) for k in weights]
+        if self.selection == "grid":
+            return [self.grid.pdf(it.p, it.n, mi.UInt32(i), lambda j: self._weight(it, j, active), active)
+                    for i in range(n_members)]
         out = [None] * n_members
         tree = self.tree.numpy
         for node, prob in self.tree.leaf_probabilities(it.p, it.n).items():

@@ -49,6 +49,8 @@ from .luminaires import texture_luminance
 from .plugin import direction_sample, surface_interaction, variant_class
 from .properties import choice, plugin_error, subdivision_settings
 from .sampling.frames import to_frame
+from .sampling import lightgrid
+from .sampling.lightgrid import LightGrid
 from .sampling.lighttree import EPSILON_COS, LightTree, build, profile
 from .sampling.planar import PlanarSource, bintree_settings
 from .surface import Patch, SurfaceEmitter
@@ -161,7 +163,7 @@ class PhotometricPanels(SurfaceEmitter):
 
     def __init__(self, props):
         self.settings = subdivision_settings(props, PLUGIN, splits=("midpoint", "solid_angle"))
-        self.selection = choice(props, PLUGIN, "selection", ("tree", "uniform"), "tree")
+        self.selection = choice(props, PLUGIN, "selection", ("grid", "tree", "uniform"), "grid")
         self.cluster = props.get("cluster", 8)
         if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
             raise plugin_error(PLUGIN, "cluster", f"must be an integer in 1..64, got {self.cluster!r}")
@@ -228,7 +230,7 @@ class PhotometricPanels(SurfaceEmitter):
     def _stand_in(self):
         """One dark panel, when the mesh is not one of panels (see ``SurfaceEmitter.first_use``)."""
         self.stand_in = {"vertex_positions": mi.Float(CORNERS.astype(np.float32).ravel()), "dimming": mi.Float(0.0)}
-        self.count, self.tree = 1, None
+        self.count, self.tree, self.grid = 1, None, None
         self.flux_distribution = mi.DiscreteDistribution(mi.Float(1.0))
 
     def _read(self):
@@ -248,7 +250,15 @@ class PhotometricPanels(SurfaceEmitter):
         self.luma = mi.Float(luminance.astype(np.float32))
         flux = luminance if luminance.sum() > 0 else np.ones(self.count)
         self.flux_distribution = mi.DiscreteDistribution(mi.Float(flux.astype(np.float32)))
-        self.tree = None
+        self.tree = self.grid = None
+        centers, rows = quads.mean(axis=1), self._rows_numpy(U, cross / area[:, None])
+        floors = 0.25 * np.einsum("nk,nk->n", U + V, U + V)
+        f = lambda x: mi.Float(np.asarray(x, dtype=np.float32))          # noqa: E731
+        self.centers = mi.Point3f(*[f(centers[:, k]) for k in range(3)])
+        self.frames = [mi.Vector3f(*[f(rows[:, r, k]) for k in range(3)]) for r in range(3)]
+        self.floors = f(floors)
+        if self.selection == "grid" and self.count > 1:
+            self.grid = LightGrid(lightgrid.build(centers, rows, luminance, self._candela_numpy, floors))
         if self.selection == "tree" and self.count > 1:
             centers = quads.mean(axis=1)
             axes = cross / area[:, None]
@@ -263,6 +273,20 @@ class PhotometricPanels(SurfaceEmitter):
                 node = path[-1]
                 leaf[arrays["order"][arrays["first"][node]:arrays["first"][node] + arrays["count"][node]]] = node
             self.rank, self.leaf = mi.UInt32(rank), mi.UInt32(leaf)
+
+    @staticmethod
+    def _rows_numpy(U, n):
+        """The panels' luminaire frames (N, 3, 3) as ``_frame`` makes them (numpy)."""
+        x = U - np.einsum("nk,nk->n", U, n)[:, None] * n
+        x /= np.linalg.norm(x, axis=1, keepdims=True)
+        return np.stack([x, np.cross(n, x), n], axis=1)
+
+    def _candela_numpy(self, x, y, z):
+        """The grid's candela toward local directions (arrays (P, N)): the file's, or the
+        Lambertian weight of ``_weight``."""
+        if self.luminaire is None:
+            return np.maximum(z, 0.0) + EPSILON_COS
+        return lightgrid.table_lookup(lightgrid.candela_table(self.solid), x, y, z)
 
     def _corners(self, index, active):
         """``corner(k)``: corner k (0 … 3) of each lane's panel."""
@@ -306,32 +330,34 @@ class PhotometricPanels(SurfaceEmitter):
 
     # -- selection ---------------------------------------------------------------------
     def _weight(self, it, index, active):
-        """A panel's share in its leaf: Y·I/d² toward the receiver × (receiver cosine + ε),
-        d from the panel's centre, at least its half diagonal."""
-        p0, U, V = self._edges(index, active, detached=True)
-        diagonal = U + V
-        d = mi.Vector3f(p0 + 0.5 * diagonal - it.p)
+        """A panel's selection weight: Y·I/d² toward the receiver × (receiver cosine + ε),
+        d from the panel's centre, at least its half diagonal (from the centres, frames and
+        floors ``_read`` stores, detached)."""
+        d = mi.Vector3f(dr.gather(mi.Point3f, self.centers, index, active) - it.p)
         d2 = dr.squared_norm(d)
         w = d * dr.rsqrt(dr.maximum(d2, 1e-30))
         n = mi.Vector3f(it.n)
         cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + EPSILON_COS, 1.0)
-        _, rows = self._frame(U, V)
+        rows = [dr.gather(mi.Vector3f, r, index, active) for r in self.frames]
         if self.luminaire is None:
             candela = dr.maximum(-dr.dot(w, rows[2]), 0.0) + EPSILON_COS
         else:
             candela = self.solid.evaluate(to_frame(rows, -w))
         value = dr.gather(mi.Float, self.luma, index, active) * candela * cos / \
-            dr.maximum(d2, 0.25 * dr.squared_norm(diagonal))
+            dr.maximum(d2, dr.gather(mi.Float, self.floors, index, active))
         return dr.select(active, value, 0.0)
 
     def _choose(self, it, sample, active):
         """A panel per lane, its probability, and two fresh uniforms for its bintree."""
         self._prepare()
-        if self.tree is None:                    # uniform (or a single panel)
+        if self.tree is None and self.grid is None:          # uniform (or a single panel)
             x = sample.x * self.count
             index = mi.UInt32(dr.minimum(x, self.count - 1))
             return index, mi.Float(1.0 / self.count), mi.Point2f(dr.clip(x - mi.Float(index), 0.0, 0.99999994),
                                                                    sample.y)
+        if self.grid is not None:
+            index, prob, x = self.grid.sample(it.p, it.n, sample.x, lambda i: self._weight(it, i, active), active)
+            return index, prob, mi.Point2f(x, sample.y)
         node, x, prob = self.tree.sample(it.p, it.n, sample.x, active)
         count = dr.gather(mi.UInt32, self.tree.count, node, active)
         first = dr.gather(mi.UInt32, self.tree.first, node, active)
@@ -343,6 +369,8 @@ class PhotometricPanels(SurfaceEmitter):
     def selection_pdf(self, it, index, active=True):
         """Probability that a light sample at ``it`` picks panel ``index``."""
         self._prepare()
+        if self.grid is not None:
+            return self.grid.pdf(it.p, it.n, index, lambda i: self._weight(it, i, active), active)
         if self.tree is None:
             return mi.Float(1.0 / self.count)
         rank = dr.gather(mi.UInt32, self.rank, index, active)

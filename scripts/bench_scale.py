@@ -35,10 +35,10 @@ FILES = [os.path.join(HERE, "..", "scenes", "luminaires", f"{n}.ies") for n in (
 
 CONFIGS = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
            "array": [("point", 1), ("point", 1), ("photometric_array", 1), ("photometric_array", 4),
-                     ("photometric_array_uniform", 1), ("photometric_array_uniform", 4)],
+                     ("photometric_array_tree", 1), ("photometric_array_uniform", 1), ("photometric_array_uniform", 4)],
            "area": [("area", 1), ("area", 1), ("photometric_area", 1), ("photometric_area", 4)],
            "panels": [("area", 1), ("area", 1), ("photometric_panels", 1), ("photometric_panels", 4),
-                      ("photometric_panels_uniform", 1)]}
+                      ("photometric_panels_tree", 1), ("photometric_panels_uniform", 1)]}
 
 
 def start_mitsuba():
@@ -52,7 +52,7 @@ def build(mi, n, light, files, spp, res):
     T = mi.ScalarTransform4f
     scene, side = grid_scene(mi, n, res, spp)
     panels = {}
-    selection = "uniform" if light.endswith("uniform") else "tree"
+    selection = {"uniform": "uniform", "tree": "tree"}.get(light.rsplit("_", 1)[-1], "grid")
     for i in range(n):
         pose = T().translate([float(i % side), float(i // side), 3.0]).rotate([1, 0, 0], 180)
         f = FILES[i % files]
@@ -107,9 +107,9 @@ def table(rows):
     """Markdown tables (one per kind) of render-time ratios against the built-ins of the same N."""
     lines = []
     kinds = {"point": ("point", ["photometric_point"]),
-             "array": ("point", ["photometric_array", "photometric_array_uniform"]),
+             "array": ("point", ["photometric_array", "photometric_array_tree", "photometric_array_uniform"]),
              "area": ("area", ["photometric_area"]),
-             "panels": ("area", ["photometric_panels", "photometric_panels_uniform"])}
+             "panels": ("area", ["photometric_panels", "photometric_panels_tree", "photometric_panels_uniform"])}
     for kind, (builtin, lights) in kinds.items():
         section = [r for r in rows if r.get("kind", kind) == kind]
         ns = sorted({r["n"] for r in section if r["light"] in lights})

@@ -36,6 +36,7 @@ def main():
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--scenes", nargs="+", default=NAMES)
     ap.add_argument("--cluster", type=int, default=16, help="the tree's leaf size")
+    ap.add_argument("--selections", nargs="+", default=["grid", "tree", "exact"])
     ap.add_argument("--out", default="docs/bench_selection.json")
     args = ap.parse_args()
     mi, _ = mitsuba()
@@ -47,7 +48,7 @@ def main():
         for name in args.scenes:
             path = hall(os.path.join(tmp, name)) if name == "hall" else os.path.join(SCENES, name)
             scenes = {"separate": mi.load_file(path, res=args.res)}
-            for selection in ("tree", "exact"):
+            for selection in args.selections:
                 scenes[selection] = mi.load_file(as_array(path, os.path.join(tmp, f"{selection}_{name}"), selection,
                                                           args.cluster), res=args.res)
             row = {"scene": name, "luminaires": len(scenes["separate"].emitters()), "res": args.res, "spp": args.spp}
@@ -63,25 +64,26 @@ def main():
                 row[kind] = {"relative_mse": float(np.mean(mse)), "seconds": float(np.median(seconds)),
                              "bias": float(np.mean(diffs)), "bias_se": float(np.std(diffs, ddof=1) / np.sqrt(len(diffs)))}
             s = row["separate"]
-            for selection in ("tree", "exact"):
+            for selection in args.selections:
                 a = row[selection]
                 row[f"gain_{selection}"] = (s["relative_mse"] * s["seconds"]) / (a["relative_mse"] * a["seconds"])
             rows.append(row)
             print(f"{name}: {row['luminaires']} luminaires; separate rel. MSE {s['relative_mse']:.3g} in {s['seconds']:.2f} s, "
                   + "; ".join(f"{k} {row[k]['relative_mse']:.3g} in {row[k]['seconds']:.2f} s, equal-time gain "
                               f"{row['gain_' + k]:.1f}x, bias {100 * row[k]['bias']:+.2f} % ± {100 * row[k]['bias_se']:.2f} %"
-                              for k in ("tree", "exact")), flush=True)
+                              for k in args.selections), flush=True)
     with open(args.out, "w") as f:
         json.dump(rows, f, indent=1)
-    print("| scene | luminaires | separate: rel. MSE, time (s) | tree: rel. MSE, time (s) | exact: rel. MSE, time (s) "
-          "| equal-time MSE gain: tree; exact | mean − exact image (%): tree; exact |")
-    print("|---|---|---|---|---|---|---|")
+    print("| scene | luminaires | separate: rel. MSE, time (s) | " + " | ".join(f"{k}: rel. MSE, time (s)" for k in args.selections)
+          + " | equal-time MSE gain: " + "; ".join(args.selections) + " | mean − exact image (%): "
+          + "; ".join(args.selections) + " |")
+    print("|---|---|---|" + "---|" * len(args.selections) + "---|---|")
     for r in rows:
-        s, t, e = r["separate"], r["tree"], r["exact"]
-        print(f"| {r['scene']} | {r['luminaires']} | {s['relative_mse']:.3g}, {s['seconds']:.2f} | {t['relative_mse']:.3g}, "
-              f"{t['seconds']:.2f} | {e['relative_mse']:.3g}, {e['seconds']:.2f} | {r['gain_tree']:.1f}×; {r['gain_exact']:.1f}× "
-              f"| {100 * t['bias']:+.2f} ± {100 * t['bias_se']:.2f}; {100 * e['bias']:+.2f} ± {100 * e['bias_se']:.2f} |")
-
+        s = r["separate"]
+        print(f"| {r['scene']} | {r['luminaires']} | {s['relative_mse']:.3g}, {s['seconds']:.2f} | "
+              + " | ".join(f"{r[k]['relative_mse']:.3g}, {r[k]['seconds']:.2f}" for k in args.selections) + " | "
+              + "; ".join(f"{r['gain_' + k]:.1f}×" for k in args.selections) + " | "
+              + "; ".join(f"{100 * r[k]['bias']:+.2f} ± {100 * r[k]['bias_se']:.2f}" for k in args.selections) + " |")
 
 if __name__ == "__main__":
     main()

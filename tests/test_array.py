@@ -59,7 +59,8 @@ def test_an_array_is_one_emitter_and_the_same_light_as_its_members():
     np.testing.assert_allclose(b, a, rtol=1e-6, atol=1e-6 * a.max())
 
 
-@pytest.mark.parametrize("options,gain", [({"cluster": 4}, 3.0), ({"cluster": 1}, 2.0), ({"selection": "exact"}, 3.0)])
+@pytest.mark.parametrize("options,gain", [({}, 3.0), ({"selection": "tree", "cluster": 4}, 3.0),
+                                          ({"selection": "tree", "cluster": 1}, 2.0), ({"selection": "exact"}, 3.0)])
 def test_importance_selection_is_unbiased_and_beats_uniform_selection(options, gain):
     """Mitsuba's direct integrator, 16 seeds × 16 spp, against photometric_direct's noise-free
     image at the same seed and spp (the same pixel positions, so what differs is the light
@@ -121,6 +122,15 @@ def independent_probabilities(s, p, n):
     w = independent_weights(s, p, n)
     if em.selection == "exact":
         return w / w.sum()
+    if em.selection == "grid":
+        # α of the cell's leading luminaires by their exact shares, 1 − α by the cached pmf
+        from emitters.sampling.lightgrid import row_numpy
+        grid = em.grid.numpy
+        row = int(row_numpy(grid, p[None], n[None])[0])
+        near, alpha = grid["near"][row], float(grid["alpha"][row])
+        probs = (1.0 - alpha) * grid["pmf"][row].astype(np.float64)
+        probs[near] += alpha * w[near] / w[near].sum()
+        return probs
     from emitters.sampling.lighttree import importance_numpy
     tree = em.tree.numpy
     probs = np.zeros(len(w))
@@ -136,10 +146,11 @@ def independent_probabilities(s, p, n):
     return probs
 
 
-@pytest.mark.parametrize("options", [{"selection": "exact"}, {"selection": "tree", "cluster": 1},
+@pytest.mark.parametrize("options", [{}, {"selection": "exact"}, {"selection": "tree", "cluster": 1},
                                      {"selection": "tree", "cluster": 2}, {"selection": "tree", "cluster": 4}])
 def test_selection_probabilities_pass_chi2_and_equal_a_float64_computation(options):
-    """Exact selection, and the light tree with leaves of one luminaire (three levels here), of
+    """The grid (its default: four of the six by their exact weights, two from the cached table),
+    exact selection, and the light tree with leaves of one luminaire (three levels here), of
     two, and of four (its default, 16, holds all six in one leaf: the exact choice)."""
     from mitsuba.chi2 import ChiSquareTest, LineDomain
     s = scene(True, **options)

@@ -233,7 +233,7 @@ def test_prb_gradients_with_respect_to_dimming_and_a_panel_position_equal_finite
                                  "film": {"type": "hdrfilm", "width": 32, "height": 32, "rfilter": {"type": "box"}},
                                  "sampler": {"type": "independent", "sample_count": 64}},
                       "floor": {"type": "rectangle", "to_world": T().scale(2), "bsdf": {"type": "diffuse"}},
-                      "panels": mesh({"type": "photometric_panels", "filename": WALL}, to_worlds)})
+                      "panels": mesh({"type": "photometric_panels", "filename": WALL, "selection": "tree"}, to_worlds)})
     params = mi.traverse(s)
     vertices = np.array(params["panels.vertex_positions"]).reshape(-1, 3)
 

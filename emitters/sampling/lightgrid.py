@@ -1,0 +1,357 @@
+"""Cached selection distributions: for each cell of a grid around the luminaires and each of
+seven receiver-normal buckets, the probability of every luminaire, sampled in O(1) through an
+alias table (Walker's method, Vose's construction) and read back exactly for the pdf.
+
+The light tree (``lighttree``) decides per shading point and pays for it on every sample: a
+descent of node importances, then the exact weights of a leaf's luminaires, ≈ 270 ns a sample at
+N = 256 against ≈ 23 ns for a uniform pick (docs/benchmarks.md). Here the decision is made once,
+when the emitter is first used: for every cell the weight of luminaire i is
+
+    w_i = max over the cell's 8 corners and its centre of  Y_i I_i(ω) / d² · (cos⁺(θ − θ_B) + ε)
+
+(Y_i the luminance of its colour × scale, I_i its candela toward the point, d its distance, at
+least ``d_floor``; θ the angle between the bucket's axis and the direction to the luminaire, θ_B
+the bucket's half-angle, ε the tree's receiver-cosine floor; the seventh bucket, for receivers
+without a normal, drops the cosine), and its probability p_i = (1 − MIX) w_i / Σw + MIX / N. The
+uniform share keeps every luminaire that can light a point in play (the estimator is unbiased
+whatever the weights miss, as the tree's ``OUTSIDE`` share does), and a sample costs a cell
+index, two gathers for the alias table and one for the pdf.
+
+A receiver's bucket is its normal's dominant axis and sign (±x, ±y, ±z: normals within
+θ_B = arccos(1/√3) ≈ 54.7° of the axis). Receivers outside the grid use the nearest cell (still
+unbiased; a coarser choice). The grid covers the luminaires' box, widened by their spacing on
+every side, stretched along their mean nadir by ``reach`` (where their light lands) and
+rounded out to whole metres, in cells as fine as ``BUDGET`` entries (cells × buckets × N) allow.
+"""
+
+import math
+
+import drjit as dr
+import mitsuba as mi
+import numpy as np
+
+from photometry.solid import octahedral_to_unit, unit_to_octahedral
+
+from .lighttree import EPSILON_COS
+
+BUCKETS = 7                                  # ±x, ±y, ±z by the normal's dominant axis; no normal
+HALF_ANGLE = math.acos(1.0 / math.sqrt(3.0))  # the widest normal of a bucket from its axis
+MIX = 1e-3                                   # uniform share of every cell's distribution (as the tree's OUTSIDE)
+BUDGET = 1 << 22                             # table entries (cells × buckets × N), 12 bytes each
+MAX_CELLS = 1 << 15
+TOP = 32                                     # luminaires a cell's alias table names (the rest: uniform)
+NEAR = 4                                     # a cell's leading luminaires, chosen among by exact weights
+_AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
+
+
+def spacing(positions):
+    """A typical distance between neighbouring luminaires (m): the box's measure per luminaire
+    over its non-degenerate axes."""
+    extent = positions.max(axis=0) - positions.min(axis=0)
+    wide = extent[extent > 1e-3 * max(float(extent.max()), 1e-9)]
+    if len(positions) < 2 or not len(wide):
+        return 1.0
+    return float((np.prod(wide) / len(positions)) ** (1.0 / len(wide)))
+
+
+def region(positions, axes):
+    """The box (lo, hi) the grid covers: the luminaires' box widened by their spacing (at
+    least 1 m) and stretched along their mean nadir by ``reach`` = 3 spacings (4 … 30 m); where
+    the nadirs disagree, stretched that far every way."""
+    step = spacing(positions)
+    margin, reach = max(step, 1.0), float(np.clip(3.0 * step, 4.0, 30.0))
+    lo, hi = positions.min(axis=0), positions.max(axis=0)
+    mean = axes.mean(axis=0)
+    if np.linalg.norm(mean) > 0.5:
+        shift = reach * mean / np.linalg.norm(mean)
+        lo, hi = np.minimum(lo, lo + shift), np.maximum(hi, hi + shift)
+    else:
+        lo, hi = lo - reach, hi + reach
+    # on a 1 m lattice, so that a luminaire moved a little (a finite difference, a design
+    # step) keeps the cells where they were and the samples they give
+    return np.floor(lo - margin), np.ceil(hi + margin)
+
+
+def layout(lo, hi, n_members, budget=BUDGET):
+    """Cells of the box: (lo, cell size per axis, cells per axis), cubic where the box allows,
+    at most budget / (N · BUCKETS) of them."""
+    cells = int(np.clip(budget // (n_members * BUCKETS), 1, MAX_CELLS))
+    extent = np.maximum(hi - lo, 1e-6)
+    size = (np.prod(extent) / cells) ** (1.0 / 3.0)
+    while True:
+        dims = np.clip(np.ceil(extent / size), 1, 1024).astype(np.int64)
+        if np.prod(dims) <= cells:
+            return lo, extent / dims, dims
+        size *= 1.05
+
+
+def _points(lo, size, dims):
+    """The grid's corners (nz + 1, ny + 1, nx + 1, 3) and its cells' centres (nz, ny, nx, 3)."""
+    def grid(offset, count):
+        axes = [lo[a] + size[a] * (np.arange(count[a]) + offset) for a in range(3)]
+        z, y, x = np.meshgrid(axes[2], axes[1], axes[0], indexing="ij")
+        return np.stack([x, y, z], axis=-1)
+    return grid(0.0, dims + 1), grid(0.5, dims)
+
+
+def bucket_factors(w):
+    """(cos⁺ θ + ε) of unit directions w (3 arrays) toward the luminaires, θ from each of the six
+    axis buckets' axes (+x, −x, +y, −y, +z, −z), and 1 for the seventh: (BUCKETS, …), float32."""
+    out = np.ones((BUCKETS,) + w[0].shape, dtype=np.float32)
+    for axis in range(3):
+        out[2 * axis] = np.maximum(w[axis], 0.0) + EPSILON_COS
+        out[2 * axis + 1] = np.maximum(-w[axis], 0.0) + EPSILON_COS
+    return out
+
+
+_TABLES = {}                                 # id(solid) → (solid, its table), once per file and process
+
+
+def candela_table(solid, size=128):
+    """``tabulate``d once per solid and process."""
+    if id(solid) not in _TABLES:
+        _TABLES[id(solid)] = (solid, tabulate(solid, size))
+    return _TABLES[id(solid)][1]
+
+
+def tabulate(solid, size=128):
+    """A solid's candela on a size × size octahedral map of its local directions, each texel the
+    largest of 2 × 2 samples in it (numpy): the grid's weights read it by nearest texel."""
+    m = 2 * size
+    c = (np.arange(m) + 0.5) / m * 2.0 - 1.0
+    py, px = np.meshgrid(c, c, indexing="ij")
+    values = np.asarray(solid.evaluate(octahedral_to_unit(px, py).reshape(-1, 3)), dtype=np.float64)
+    return np.maximum(values.reshape(size, 2, size, 2).max(axis=(1, 3)), 0.0).astype(np.float32)
+
+
+def table_lookup(table, x, y, z):
+    """Nearest texel of a ``tabulate``d table toward local directions (x, y, z) (numpy arrays)."""
+    size = table.shape[0]
+    px, py = unit_to_octahedral((x, y, z))
+    i = np.clip(((px + 1.0) * (0.5 * size)).astype(np.int32), 0, size - 1)
+    j = np.clip(((py + 1.0) * (0.5 * size)).astype(np.int32), 0, size - 1)
+    return table[j, i]
+
+
+def point_weights(points, positions, rows, luminance, candela, d_floor):
+    """Y·I/d² of every luminaire at every point (P, N) and the unit directions to them (3 arrays
+    (P, N)), float32; ``candela(x, y, z)`` takes the luminaires' local directions (3 arrays
+    (P, N)) and returns (P, N)."""
+    f = np.float32
+    w = [positions[None, :, k].astype(f) - points[:, None, k].astype(f) for k in range(3)]
+    d2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    inv = 1.0 / np.sqrt(np.maximum(d2, f(1e-30)))
+    w = [c * inv for c in w]
+    r = rows.astype(f)
+    local = [-(r[None, :, i, 0] * w[0] + r[None, :, i, 1] * w[1] + r[None, :, i, 2] * w[2]) for i in range(3)]
+    floor = np.maximum(d_floor, 1e-8).astype(f)[None, :]
+    value = luminance.astype(f)[None, :] * np.maximum(candela(*local), 0.0) / np.maximum(d2, floor)
+    return value, w
+
+
+def _bucket_weights(points, positions, rows, luminance, candela, d_floor):
+    """The weights of every luminaire at points (…, 3) for each bucket: (BUCKETS, …, N), float32."""
+    shape = points.shape[:-1]
+    flat = points.reshape(-1, 3)
+    out = np.empty((BUCKETS, len(flat), len(positions)), dtype=np.float32)
+    chunk = max(1, (1 << 20) // len(positions))
+    for start in range(0, len(flat), chunk):
+        value, w = point_weights(flat[start:start + chunk], positions, rows, luminance, candela, d_floor)
+        out[:, start:start + chunk] = value[None] * bucket_factors(w)
+    return out.reshape((BUCKETS,) + shape + (len(positions),))
+
+
+def cell_weights(lo, size, dims, positions, rows, luminance, candela, d_floor):
+    """The docstring's weights, (cells × BUCKETS, N): the largest of a cell's corners (a running
+    maximum along x, then y, then z) and its centre."""
+    corners, centres = _points(lo, size, dims)
+    c = _bucket_weights(corners, positions, rows, luminance, candela, d_floor)
+    c = np.maximum(c[:, :, :, 1:], c[:, :, :, :-1])
+    c = np.maximum(c[:, :, 1:], c[:, :, :-1])
+    c = np.maximum(c[:, 1:], c[:, :-1])
+    c = np.maximum(c, _bucket_weights(centres, positions, rows, luminance, candela, d_floor))
+    return np.moveaxis(c, 0, 3).reshape(-1, len(positions))         # rows: cell (x fastest) × bucket
+
+
+def distributions(weights, top=TOP, near=NEAR):
+    """From weights (R, N), per row: the ``near`` heaviest luminaires (chosen among by exact
+    weight at the receiver) and their cached share α = (1 − MIX) Σ w / Σ_all w; the next
+    heaviest up to ``top``, named in the alias table with the rest's share ρ (picked uniformly
+    among all N): the table's masses and its dense pmf q (R, N), each normalised over 1 − α."""
+    n_rows, n = weights.shape
+    k_top, k = min(top, n), min(near, n)
+    best = np.argpartition(-weights, k_top - 1, axis=1)[:, :k_top] if k_top < n else np.tile(np.arange(n), (n_rows, 1))
+    picked = np.take_along_axis(weights, best, axis=1).astype(np.float64)
+    order = np.argsort(-picked, axis=1, kind="stable")
+    best, picked = np.take_along_axis(best, order, axis=1), np.take_along_axis(picked, order, axis=1)
+    total = weights.sum(axis=1, keepdims=True, dtype=np.float64)
+    share = np.where(total > 0, (1.0 - MIX) * picked / np.where(total > 0, total, 1.0), (1.0 - MIX) / k_top)
+    alpha = share[:, :k].sum(axis=1)
+    named, named_share = best[:, k:], share[:, k:] / (1.0 - alpha)[:, None]
+    rest = np.maximum(1.0 - named_share.sum(axis=1), 0.0)
+    pmf = np.repeat(rest[:, None] / n, n, axis=1)
+    np.put_along_axis(pmf, named, np.take_along_axis(pmf, named, axis=1) + named_share, axis=1)
+    return best[:, :k], alpha, named, np.concatenate([named_share, rest[:, None]], axis=1), pmf
+
+
+def alias_tables(pmf):
+    """Walker alias tables of the rows of ``pmf`` (R, N), by Vose's construction run on all
+    rows at once: (threshold, alias) per slot; a sample takes slot k = ⌊uN⌋ and keeps k where
+    the fraction uN − k is below its threshold, else its alias."""
+    n_rows, n = pmf.shape
+    q = pmf * (n / pmf.sum(axis=1, keepdims=True))
+    threshold = np.ones((n_rows, n))
+    alias = np.tile(np.arange(n), (n_rows, 1))
+    small = q < 1.0
+    order = np.argsort(~small, axis=1, kind="stable")          # each row's small entries first
+    n_small = small.sum(axis=1)
+    next_small, next_large = np.zeros(n_rows, dtype=np.int64), n_small.copy()
+    carried = np.full(n_rows, -1)            # a large entry that fell below 1, placed next
+    for _ in range(n):
+        live = np.nonzero(((carried >= 0) | (next_small < n_small)) & (next_large < n))[0]
+        if not len(live):
+            break
+        from_list = carried[live] < 0
+        s = np.where(from_list, order[live, np.minimum(next_small[live], n - 1)], carried[live])
+        next_small[live] += from_list
+        g = order[live, next_large[live]]
+        threshold[live, s], alias[live, s] = q[live, s], g
+        q[live, g] -= 1.0 - q[live, s]
+        fell = q[live, g] < 1.0
+        carried[live] = np.where(fell, g, -1)
+        next_large[live] += fell
+    return threshold, alias
+
+
+def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET):
+    """The grid's arrays (numpy) over N luminaires: positions (N, 3), frames' rows (N, 3, 3),
+    Y (N), ``candela(x, y, z)`` (local directions, arrays (P, N)) → (P, N), the least distance² of
+    each (N; 0 for points)."""
+    positions = np.asarray(positions, dtype=np.float64)
+    rows = np.asarray(rows, dtype=np.float64)
+    n = len(positions)
+    d_floor = np.zeros(n) if d_floor is None else np.asarray(d_floor, dtype=np.float64)
+    lo, hi = region(positions, rows[:, 2, :])
+    lo, size, dims = layout(lo, hi, n, budget)
+    weights = cell_weights(lo, size, dims, positions, rows, np.asarray(luminance, dtype=np.float64), candela,
+                           d_floor)
+    near, alpha, best, masses, pmf = distributions(weights)
+    threshold, alias = alias_tables(masses)
+    return {"lo": lo, "size": size, "dims": dims, "count": n, "best": best, "pmf": pmf,
+            "threshold": threshold, "alias": alias, "near": near, "alpha": alpha}
+
+
+def row_numpy(grid, p, n):
+    """The table row (cell × BUCKETS + bucket) of receivers p (M, 3) with normals n (zero: none)."""
+    cell = np.clip(np.floor((p - grid["lo"]) / grid["size"]), 0, grid["dims"] - 1).astype(np.int64)
+    nx, ny, _ = grid["dims"]
+    index = (cell[:, 2] * ny + cell[:, 1]) * nx + cell[:, 0]
+    a = np.abs(n)
+    axis = np.where((a[:, 0] >= a[:, 1]) & (a[:, 0] >= a[:, 2]), 0, np.where(a[:, 1] >= a[:, 2], 1, 2))
+    negative = np.take_along_axis(n, axis[:, None], axis=1)[:, 0] < 0
+    bucket = np.where(np.einsum("mk,mk->m", n, n) > 0, 2 * axis + negative, BUCKETS - 1)
+    return index * BUCKETS + bucket
+
+
+class LightGrid:
+    """The Dr.Jit side: ``sample`` (a luminaire, its probability, a fresh uniform) and ``pdf``,
+    each given ``weight(index)``, the exact selection weight at the receiver."""
+
+    def __init__(self, arrays):
+        self.numpy = arrays
+        self.count = int(arrays["count"])
+        self.top, self.near_count = int(arrays["best"].shape[1]), int(arrays["near"].shape[1])
+        vec = lambda x: mi.Vector3f(*[mi.Float(float(c)) for c in x])        # noqa: E731
+        self.lo, self.inv_size = vec(arrays["lo"]), vec(1.0 / arrays["size"])
+        self.dims = mi.Vector3u(*[mi.UInt32(int(c)) for c in arrays["dims"]])
+        self.threshold = mi.Float(arrays["threshold"].astype(np.float32).ravel())
+        self.alias = mi.UInt32(arrays["alias"].astype(np.uint32).ravel())
+        self.best = mi.UInt32(arrays["best"].astype(np.uint32).ravel())
+        self.near = mi.UInt32(arrays["near"].astype(np.uint32).ravel())
+        self.alpha = mi.Float(arrays["alpha"].astype(np.float32))
+        self.pmf = mi.Float(arrays["pmf"].astype(np.float32).ravel())
+        # (a moved luminaire rebuilds the grid: opaque, so that compiles nothing)
+        dr.make_opaque(self.lo, self.inv_size, self.dims)
+
+    def row(self, p, n):
+        x = (mi.Vector3f(p) - self.lo) * self.inv_size
+        cell = mi.Vector3u(dr.clip(x, 0.0, mi.Vector3f(self.dims - 1)))
+        index = (cell.z * self.dims.y + cell.y) * self.dims.x + cell.x
+        n = mi.Vector3f(n)
+        a = dr.abs(n)
+        on_x, on_y = (a.x >= a.y) & (a.x >= a.z), a.y >= a.z
+        axis = dr.select(on_x, mi.UInt32(0), dr.select(on_y, mi.UInt32(2), mi.UInt32(4)))
+        negative = dr.select(on_x, n.x, dr.select(on_y, n.y, n.z)) < 0
+        bucket = dr.select(dr.squared_norm(n) > 0, axis + dr.select(negative, mi.UInt32(1), mi.UInt32(0)),
+                           mi.UInt32(BUCKETS - 1))
+        return index * BUCKETS + bucket
+
+    def _cached(self, row, u, active):
+        """A luminaire from the row's cached distribution (alias table, then uniform for the
+        rest) and u rescaled."""
+        slots = self.top + 1
+        x = u * slots
+        slot = mi.UInt32(dr.minimum(x, slots - 1))
+        f = x - mi.Float(slot)
+        t = dr.gather(mi.Float, self.threshold, row * slots + slot, active)
+        keep = f < t
+        entry = dr.select(keep, slot, dr.gather(mi.UInt32, self.alias, row * slots + slot, active))
+        v = _unit(dr.select(keep, f / dr.maximum(t, 1e-38), (f - t) / dr.maximum(1.0 - t, 1e-38)))
+        named = entry < self.top
+        y = v * self.count
+        anyone = mi.UInt32(dr.minimum(y, self.count - 1))
+        if self.top:
+            anyone = dr.select(named, dr.gather(mi.UInt32, self.best, row * self.top + entry, active & named), anyone)
+        index = anyone
+        return index, dr.select(named, v, _unit(y - mi.Float(anyone)))
+
+    def _exact(self, row, weight, u, target, active):
+        """Among the row's leading luminaires, one ∝ its exact weight (uniformly where all are
+        0), with u rescaled; and for ``target`` its share of that choice."""
+        total, chosen, w_chosen, w_target = mi.Float(0.0), mi.UInt32(0), mi.Float(0.0), mi.Float(0.0)
+        member = mi.Bool(False)
+        k = self.near_count
+        fallback = dr.gather(mi.UInt32, self.near, row * k + mi.UInt32(dr.minimum(u * k, k - 1)), active)
+        for j in range(k):
+            candidate = dr.gather(mi.UInt32, self.near, row * k + j, active)
+            w = weight(candidate)
+            total += w
+            p = dr.select(total > 0, w / dr.maximum(total, 1e-38), 0.0)
+            take = (w > 0) & (u < p)
+            u = _unit(dr.select(take, u / dr.maximum(p, 1e-38), (u - p) / dr.maximum(1.0 - p, 1e-38)))
+            chosen, w_chosen = dr.select(take, candidate, chosen), dr.select(take, w, w_chosen)
+            hit = candidate == target
+            member |= hit
+            w_target = dr.select(hit, w, w_target)
+        positive = total > 0
+        share = dr.select(positive, w_target / dr.maximum(total, 1e-38), dr.select(member, 1.0 / k, 0.0))
+        chosen_share = dr.select(positive, w_chosen / dr.maximum(total, 1e-38), 1.0 / k)
+        return dr.select(positive, chosen, fallback), chosen_share, share, u
+
+    def sample(self, p, n, u, weight, active=True):
+        """A luminaire for receivers p (normals n) and uniforms u: (index, probability, u
+        rescaled: a fresh uniform). With the row's probability α, one of its leading
+        luminaires by exact weight; else one from the cached distribution q:
+        p(i) = α [i leading] w_i / Σ w + (1 − α) q(i)."""
+        row = self.row(p, n)
+        alpha = dr.gather(mi.Float, self.alpha, row, active)
+        u = mi.Float(u)
+        exact = u < alpha
+        u_exact = _unit(u / dr.maximum(alpha, 1e-38))
+        cached, v = self._cached(row, _unit((u - alpha) / dr.maximum(1.0 - alpha, 1e-38)), active)
+        chosen, chosen_share, cached_share, u_exact = self._exact(row, weight, u_exact, cached, active)
+        index = dr.select(exact, chosen, cached)
+        share = dr.select(exact, chosen_share, cached_share)
+        q = dr.gather(mi.Float, self.pmf, row * self.count + index, active)
+        return index, dr.fma(alpha, share, (1.0 - alpha) * q), dr.select(exact, u_exact, v)
+
+    def pdf(self, p, n, index, weight, active=True):
+        row = self.row(p, n)
+        alpha = dr.gather(mi.Float, self.alpha, row, active)
+        _, _, share, _ = self._exact(row, weight, mi.Float(0.5), index, active)
+        q = dr.gather(mi.Float, self.pmf, row * self.count + index, active)
+        return dr.fma(alpha, share, (1.0 - alpha) * q)
+
+
+def _unit(x):
+    return dr.clip(x, 0.0, 0.99999994)
