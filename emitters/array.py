@@ -50,7 +50,7 @@ from .sampling.lightgrid import LightGrid
 from .sampling.lighttree import EPSILON_COS, LightTree, build, profile
 
 PLUGIN = "photometric_array"
-PARAMETERS = ("selection", "cluster")          # what the docstring lists (the CLI suggests from these)
+PARAMETERS = ("selection", "cluster", "leading")          # what the docstring lists (the CLI suggests from these)
 
 
 _PROFILES = {}                     # id(solid) → (solid, its γ profile), once per file and process
@@ -91,6 +91,9 @@ class PhotometricArray:
         self.m_flags = mi.EmitterFlags.DeltaPosition
         self.selection = choice(props, PLUGIN, "selection", ("grid", "tree", "exact", "uniform"), "grid")
         self.cluster = props.get("cluster", 16)
+        self.leading = props.get("leading", 4)
+        if not (isinstance(self.leading, int) and 0 <= self.leading <= 16):
+            raise plugin_error(PLUGIN, "leading", f"must be an integer in 0..16, got {self.leading!r}")
         if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
             raise plugin_error(PLUGIN, "cluster", f"must be an integer in 1..64, got {self.cluster!r}")
         self.members, self.names = [], []
@@ -158,17 +161,20 @@ class PhotometricArray:
                 self.tree = LightTree(build(pos, rows[:, 2], self.luminance,
                                             [solid_profile(em.solid) for em in ems], cluster=self.cluster))
             else:
-                self.grid = LightGrid(lightgrid.build(pos, rows, self.luminance, self._candela_numpy))
+                self.tables = [lightgrid.ISOTROPIC if em.luminaire is None else lightgrid.candela_table(em.solid)
+                               for em in self.kinds]
+                self.grid_candela = lightgrid.CandelaTables(self.tables)
+                self.grid = LightGrid(lightgrid.build(pos, rows, self.luminance, self._candela_numpy,
+                                                      leading=self.leading))
         self.prepared = True
 
     def _candela_numpy(self, x, y, z):
         """Candela of every member toward its local directions (arrays (P, N)), from each
         file's ``candela_table`` (the grid's weights)."""
-        out = np.ones(x.shape, dtype=np.float32)
-        for k, em in enumerate(self.kinds):
-            if em.luminaire is not None:
-                mine = self.kind_of == k
-                out[:, mine] = lightgrid.table_lookup(lightgrid.candela_table(em.solid), x[:, mine], y[:, mine], z[:, mine])
+        out = np.empty(x.shape, dtype=np.float32)
+        for k, table in enumerate(self.tables):
+            mine = self.kind_of == k
+            out[:, mine] = lightgrid.table_lookup(table, x[:, mine], y[:, mine], z[:, mine])
         return out
 
     def _luminance(self, em):
@@ -262,15 +268,20 @@ class PhotometricArray:
         return self._emission(it, index, None, active)
 
     # -- selection -------------------------------------------------------------------
-    def _weight(self, it, index, active):
+    def _weight(self, it, index, active, tabulated=False):
         """A member's exact selection weight at ``it``: the luminance it gives there
-        (Y·I/d²) × (the receiver cosine + ε)."""
+        (Y·I/d²) × (the receiver cosine + ε); with ``tabulated``, I from the grid's tables."""
         d = dr.detach(mi.Vector3f(dr.gather(mi.Point3f, self.position, index, active) - it.p))
         rows = [dr.detach(dr.gather(mi.Vector3f, r, index, active)) for r in self.rows]
         dist2 = dr.squared_norm(d)
         inv_dist = dr.rsqrt(dr.maximum(dist2, 1e-30))
         w = d * inv_dist
-        candela = self._candela_of(index, to_frame(rows, -w), active)
+        local = to_frame(rows, -w)
+        if tabulated:
+            layer = dr.gather(mi.UInt32, self.kind, index, active) if len(self.kinds) > 1 else None
+            candela = self.grid_candela.evaluate(local, layer, active)
+        else:
+            candela = self._candela_of(index, local, active)
         n = mi.Vector3f(it.n)
         cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + EPSILON_COS, 1.0)
         value = dr.gather(mi.Float, self.luma, index, active) * candela * inv_dist * inv_dist * cos
@@ -287,7 +298,8 @@ class PhotometricArray:
                                                    lambda j: j, sample.x, active)
             return index, prob, None
         if self.selection == "grid":
-            index, prob, _ = self.grid.sample(it.p, it.n, sample.x, lambda i: self._weight(it, i, active), active)
+            index, prob, _ = self.grid.sample(it.p, it.n, sample.x, lambda i: self._weight(it, i, active, True),
+                                              active)
             return index, prob, None
         # The tree uses sample.x, the choice inside its leaf sample.y (fresh bits).
         node, _, prob = self.tree.sample(it.p, it.n, sample.x, active)
@@ -309,7 +321,7 @@ class PhotometricArray:
             total = sum(weights[1:], weights[0])
             return [k * dr.select(total > 0, dr.rcp(total), 0.0) for k in weights]
         if self.selection == "grid":
-            return [self.grid.pdf(it.p, it.n, mi.UInt32(i), lambda j: self._weight(it, j, active), active)
+            return [self.grid.pdf(it.p, it.n, mi.UInt32(i), lambda j: self._weight(it, j, active, True), active)
                     for i in range(n_members)]
         out = [None] * n_members
         tree = self.tree.numpy

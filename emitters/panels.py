@@ -58,7 +58,7 @@ from .surface import Patch, SurfaceEmitter
 PLUGIN = "photometric_panels"
 PARAMETERS = ("filename", "radiance", "intensity", "raw_intensity", "scale", "grazing_cos", "threshold_sr",
               "subdivision_depth", "split", "point_ratio", "tilt_deg", "levels", "tolerance", "mode", "method",
-              "resolution", "dimming", "selection", "cluster", "sampling_weight")          # what the docstring lists (the CLI suggests from these)
+              "resolution", "dimming", "selection", "cluster", "leading", "sampling_weight")          # what the docstring lists (the CLI suggests from these)
 CORNERS = np.array([[-1.0, -1.0, 0.0], [1.0, -1.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 1.0, 0.0]])
 
 
@@ -165,6 +165,9 @@ class PhotometricPanels(SurfaceEmitter):
         self.settings = subdivision_settings(props, PLUGIN, splits=("midpoint", "solid_angle"))
         self.selection = choice(props, PLUGIN, "selection", ("grid", "tree", "uniform"), "grid")
         self.cluster = props.get("cluster", 8)
+        self.leading = props.get("leading", 0)
+        if not (isinstance(self.leading, int) and 0 <= self.leading <= 16):
+            raise plugin_error(PLUGIN, "leading", f"must be an integer in 0..16, got {self.leading!r}")
         if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
             raise plugin_error(PLUGIN, "cluster", f"must be an integer in 1..64, got {self.cluster!r}")
         self.dimming_text = props.get("dimming", "")
@@ -258,7 +261,11 @@ class PhotometricPanels(SurfaceEmitter):
         self.frames = [mi.Vector3f(*[f(rows[:, r, k]) for k in range(3)]) for r in range(3)]
         self.floors = f(floors)
         if self.selection == "grid" and self.count > 1:
-            self.grid = LightGrid(lightgrid.build(centers, rows, luminance, self._candela_numpy, floors))
+            self.table = lightgrid.tabulate_function(self._candela_numpy) if self.luminaire is None else \
+                lightgrid.candela_table(self.solid)
+            self.grid_candela = lightgrid.CandelaTables([self.table])
+            self.grid = LightGrid(lightgrid.build(centers, rows, luminance, self._candela_numpy, floors,
+                                                  leading=self.leading))
         if self.selection == "tree" and self.count > 1:
             centers = quads.mean(axis=1)
             axes = cross / area[:, None]
@@ -282,11 +289,11 @@ class PhotometricPanels(SurfaceEmitter):
         return np.stack([x, np.cross(n, x), n], axis=1)
 
     def _candela_numpy(self, x, y, z):
-        """The grid's candela toward local directions (arrays (P, N)): the file's, or the
+        """The grid's candela toward local directions (arrays (P, N)): the file's table, or the
         Lambertian weight of ``_weight``."""
         if self.luminaire is None:
             return np.maximum(z, 0.0) + EPSILON_COS
-        return lightgrid.table_lookup(lightgrid.candela_table(self.solid), x, y, z)
+        return lightgrid.table_lookup(self.table, x, y, z)
 
     def _corners(self, index, active):
         """``corner(k)``: corner k (0 … 3) of each lane's panel."""
@@ -329,17 +336,19 @@ class PhotometricPanels(SurfaceEmitter):
         return mi.UInt32(dr.clip(dr.floor(0.5 * uv.x), 0.0, count - 1))
 
     # -- selection ---------------------------------------------------------------------
-    def _weight(self, it, index, active):
+    def _weight(self, it, index, active, tabulated=False):
         """A panel's selection weight: Y·I/d² toward the receiver × (receiver cosine + ε),
         d from the panel's centre, at least its half diagonal (from the centres, frames and
-        floors ``_read`` stores, detached)."""
+        floors ``_read`` stores, detached); with ``tabulated``, I from the grid's table."""
         d = mi.Vector3f(dr.gather(mi.Point3f, self.centers, index, active) - it.p)
         d2 = dr.squared_norm(d)
         w = d * dr.rsqrt(dr.maximum(d2, 1e-30))
         n = mi.Vector3f(it.n)
         cos = dr.select(dr.squared_norm(n) > 0, dr.maximum(dr.dot(n, w), 0.0) + EPSILON_COS, 1.0)
         rows = [dr.gather(mi.Vector3f, r, index, active) for r in self.frames]
-        if self.luminaire is None:
+        if tabulated:
+            candela = self.grid_candela.evaluate(to_frame(rows, -w), None, active)
+        elif self.luminaire is None:
             candela = dr.maximum(-dr.dot(w, rows[2]), 0.0) + EPSILON_COS
         else:
             candela = self.solid.evaluate(to_frame(rows, -w))
@@ -356,7 +365,8 @@ class PhotometricPanels(SurfaceEmitter):
             return index, mi.Float(1.0 / self.count), mi.Point2f(dr.clip(x - mi.Float(index), 0.0, 0.99999994),
                                                                    sample.y)
         if self.grid is not None:
-            index, prob, x = self.grid.sample(it.p, it.n, sample.x, lambda i: self._weight(it, i, active), active)
+            index, prob, x = self.grid.sample(it.p, it.n, sample.x, lambda i: self._weight(it, i, active, True),
+                                              active)
             return index, prob, mi.Point2f(x, sample.y)
         node, x, prob = self.tree.sample(it.p, it.n, sample.x, active)
         count = dr.gather(mi.UInt32, self.tree.count, node, active)
@@ -370,7 +380,7 @@ class PhotometricPanels(SurfaceEmitter):
         """Probability that a light sample at ``it`` picks panel ``index``."""
         self._prepare()
         if self.grid is not None:
-            return self.grid.pdf(it.p, it.n, index, lambda i: self._weight(it, i, active), active)
+            return self.grid.pdf(it.p, it.n, index, lambda i: self._weight(it, i, active, True), active)
         if self.tree is None:
             return mi.Float(1.0 / self.count)
         rank = dr.gather(mi.UInt32, self.rank, index, active)

@@ -75,13 +75,26 @@ def timed(mi, dr, scene, spp, seed):
 
 
 
+def selection_options(name):
+    """A benchmark's selection name as plugin parameters: "grid2" is the grid with 2 leading
+    luminaires chosen by exact weight; "grid", "tree", "exact", "uniform" as they are."""
+    match = re.fullmatch(r"grid(\d+)", name)
+    return {"selection": "grid", "leading": int(match.group(1))} if match else {"selection": name}
+
+
+def add_selection(element, name):
+    """``selection_options`` as XML children of an emitter element."""
+    for key, value in selection_options(name).items():
+        ET.SubElement(element, "integer" if key == "leading" else "string", name=key, value=str(value))
+
+
 def as_array(path, out, selection, cluster=16):
     """The scene with every top-level photometric_point moved into one photometric_array."""
     with open(path, encoding="utf-8") as f:
         text = re.sub(r"<!--(.*?)-->", "", f.read(), flags=re.S)
     root = ET.fromstring(text)
     array = ET.Element("emitter", type="photometric_array", id="lamps")
-    ET.SubElement(array, "string", name="selection", value=selection)
+    add_selection(array, selection)
     ET.SubElement(array, "integer", name="cluster", value=str(cluster))
     for e in [e for e in root if e.tag == "emitter" and e.get("type") == "photometric_point"]:
         root.remove(e)

@@ -25,7 +25,9 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 
-from _common import hall, mitsuba, relative_mse, timed_render, write_scene
+from _common import add_selection, hall, mitsuba, relative_mse, timed_render, write_scene
+
+SELECTIONS = ("grid", "tree", "uniform")
 
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -98,7 +100,7 @@ def panels_xml(mi, separate, out, selection, cluster):
             if child.get("name") != "scale":
                 new.append(child)
         ET.SubElement(new, "string", name="dimming", value=" ".join(f"{s:g}" for s in scales))
-        ET.SubElement(new, "string", name="selection", value=selection)
+        add_selection(new, selection)
         ET.SubElement(new, "integer", name="cluster", value=str(cluster))
     ET.ElementTree(root).write(out, encoding="unicode")
     return out
@@ -112,8 +114,11 @@ def main():
     ap.add_argument("--seeds", type=int, default=4)
     ap.add_argument("--scenes", nargs="+", default=["office", "street", "hall", "office_lambert", "street_lambert"])
     ap.add_argument("--cluster", type=int, default=8, help="the tree's leaf size")
+    ap.add_argument("--selections", nargs="+", default=list(SELECTIONS),
+                    help="of the panels: grid, gridK (K leading panels by exact weight), tree, uniform")
     ap.add_argument("--out", default="docs/bench_panels.json")
     args = ap.parse_args()
+    selections = args.selections + [] if "tree" in args.selections else args.selections + ["tree"]   # the reference
     mi, _ = mitsuba()
     LUMA = np.array(photometry.LUMA)
     direct = mi.load_dict({"type": "direct", "hide_emitters": True})
@@ -127,7 +132,7 @@ def main():
             if name.endswith("_lambert"):
                 scenes["builtin"] = mi.load_file(separate_xml(source, os.path.join(tmp, f"builtin_{name}.xml"), True),
                                                  res=args.res)
-            for selection in ("tree", "uniform"):
+            for selection in selections:
                 scenes[selection] = mi.load_file(panels_xml(mi, separate, os.path.join(tmp, f"{selection}_{name}.xml"),
                                                             selection, args.cluster), res=args.res)
             ref = np.array(mi.render(scenes["tree"], integrator=direct, spp=args.spp * args.ref, seed=99))
@@ -145,7 +150,7 @@ def main():
                 row[kind] = {"relative_mse": float(np.mean(mse)), "seconds": float(np.median(seconds)),
                              "bias": float(np.mean(diffs)), "bias_se": float(np.std(diffs, ddof=1) / np.sqrt(len(diffs)))}
             s = row["separate"]
-            for kind in ("tree", "uniform"):
+            for kind in selections:
                 a = row[kind]
                 row[f"gain_{kind}"] = (s["relative_mse"] * s["seconds"]) / (a["relative_mse"] * a["seconds"])
                 if "builtin" in row:
@@ -156,27 +161,27 @@ def main():
                   f"{s['seconds']:.2f} s; " + "; ".join(
                       f"{k} {row[k]['relative_mse']:.3g} in {row[k]['seconds']:.2f} s, equal-time gain "
                       f"{row['gain_' + k]:.1f}x, mean {100 * row[k]['bias']:+.2f} % ± {100 * row[k]['bias_se']:.2f} %"
-                      for k in ("tree", "uniform")), flush=True)
+                      for k in selections), flush=True)
     with open(args.out, "w") as f:
         json.dump(rows, f, indent=1)
-    print(table(rows))
+    print(table(rows, selections))
 
 
-def table(rows):
-    lines = ["| scene | luminaires | Mitsuba area: rel. MSE, time (s) | separate photometric_area | panels, tree | "
-             "panels, uniform | equal-time MSE gain of tree; uniform (against separate; against Mitsuba area) | "
-             "mean − reference (%): separate; tree; uniform |", "|---|---|---|---|---|---|---|---|"]
+def table(rows, selections=SELECTIONS):
+    lines = ["| scene | luminaires | Mitsuba area: rel. MSE, time (s) | separate photometric_area | "
+             + " | ".join(f"panels, {k}" for k in selections) + " | equal-time MSE gain of " + "; ".join(selections)
+             + " (against separate; against Mitsuba area) | mean − reference (%): separate; " + "; ".join(selections)
+             + " |", "|---|---|---|---|" + "---|" * len(selections) + "---|---|"]
     for r in rows:
         cell = lambda k: f"{r[k]['relative_mse']:.3g}, {r[k]['seconds']:.2f}" if k in r else "–"     # noqa: E731
-        gains = f"{r['gain_tree']:.1f}×; {r['gain_uniform']:.1f}×"
+        gains = "; ".join(f"{r['gain_' + k]:.1f}×" for k in selections)
         if "builtin" in r:
-            gains += f" ({r['gain_tree_builtin']:.1f}×; {r['gain_uniform_builtin']:.1f}×)"
-        lines.append(f"| {r['scene']} | {r['luminaires']} | {cell('builtin')} | {cell('separate')} | {cell('tree')} | "
-                     f"{cell('uniform')} | {gains} | " + "; ".join(
-                         f"{100 * r[k]['bias']:+.2f} ± {100 * r[k]['bias_se']:.2f}" for k in ("separate", "tree", "uniform"))
+            gains += " (" + "; ".join(f"{r['gain_' + k + '_builtin']:.1f}×" for k in selections) + ")"
+        lines.append(f"| {r['scene']} | {r['luminaires']} | {cell('builtin')} | {cell('separate')} | "
+                     + " | ".join(cell(k) for k in selections) + f" | {gains} | " + "; ".join(
+                         f"{100 * r[k]['bias']:+.2f} ± {100 * r[k]['bias_se']:.2f}" for k in ["separate"] + list(selections))
                      + " |")
     return "\n".join(lines)
-
 
 if __name__ == "__main__":
     main()

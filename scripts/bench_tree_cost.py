@@ -20,7 +20,8 @@ from _common import mitsuba, write_json
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TROFFER = os.path.join(HERE, "..", "scenes", "luminaires", "troffer.ies")
-CASES = [("uniform", 16), ("tree", 1), ("tree", 4), ("tree", 16), ("tree", 64), ("exact", 16)]
+CASES = [("uniform", 16), ("grid", 16), ("tree", 1), ("tree", 4), ("tree", 16), ("tree", 64), ("exact", 16)]
+PANEL_CASES = [("uniform", 8), ("grid", 8), ("tree", 8)]
 
 
 def main():
@@ -50,7 +51,41 @@ def main():
             times.append(time.perf_counter() - start)
         rows.append({"selection": selection, "cluster": cluster, "ns_per_sample": 1e9 * min(times[1:]) / n})
         print(f"{selection:8s} leaves of {min(cluster, 64):3d}: {rows[-1]['ns_per_sample']:7.1f} ns a sample", flush=True)
+    rows += panels(mi, dr, T, it, u)
     write_json(args.out, rows)
+
+
+def best_of(dr, call, n):
+    times = []
+    for _ in range(4):
+        start = time.perf_counter()
+        dr.eval(call())
+        dr.sync_thread()
+        times.append(time.perf_counter() - start)
+    return 1e9 * min(times[1:]) / n
+
+
+def panels(mi, dr, T, it, u):
+    """The same for ``photometric_panels`` (256 troffer panels of 0.3 m on the same grid):
+    ``sample_direction`` (selection and the panel's bintree) and ``pdf_direction`` (MIS) alone."""
+    from emitters.panels import panels_mesh
+    out = []
+    n = dr.width(it.p)
+    poses = [np.array((T().translate([float(i % 16), float(i // 16), 3.0]).rotate([1, 0, 0], 180)
+                       @ T().scale(0.15)).matrix) for i in range(256)]
+    for selection, cluster in PANEL_CASES:
+        scene = mi.load_dict({"type": "scene", "panels": panels_mesh(mi, poses, {
+            "type": "photometric_panels", "filename": TROFFER, "selection": selection, "cluster": cluster})})
+        em = scene.emitters()[0]
+        ds, _ = em.sample_direction(it, u, True)
+        dr.eval(ds)
+        row = {"light": "panels", "selection": selection, "cluster": cluster,
+               "ns_per_sample": best_of(dr, lambda: em.sample_direction(it, u, True), n),
+               "ns_per_pdf": best_of(dr, lambda: em.pdf_direction(it, ds, True), n)}
+        out.append(row)
+        print(f"panels {selection:8s}: {row['ns_per_sample']:7.1f} ns a sample, {row['ns_per_pdf']:7.1f} ns a pdf",
+              flush=True)
+    return out
 
 
 if __name__ == "__main__":

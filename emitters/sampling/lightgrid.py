@@ -105,6 +105,7 @@ def bucket_factors(w):
 
 
 _TABLES = {}                                 # id(solid) → (solid, its table), once per file and process
+ISOTROPIC = np.ones((128, 128), dtype=np.float32)
 
 
 def candela_table(solid, size=128):
@@ -117,16 +118,23 @@ def candela_table(solid, size=128):
 def tabulate(solid, size=128):
     """A solid's candela on a size × size octahedral map of its local directions, each texel the
     largest of 2 × 2 samples in it (numpy): the grid's weights read it by nearest texel."""
+    return tabulate_function(lambda x, y, z: solid.evaluate(np.stack([x, y, z], axis=-1).reshape(-1, 3)), size)
+
+
+def tabulate_function(candela, size=128):
+    """``tabulate`` for a candela function of local directions (x, y, z) (numpy)."""
     m = 2 * size
     c = (np.arange(m) + 0.5) / m * 2.0 - 1.0
     py, px = np.meshgrid(c, c, indexing="ij")
-    values = np.asarray(solid.evaluate(octahedral_to_unit(px, py).reshape(-1, 3)), dtype=np.float64)
+    d = octahedral_to_unit(px, py)
+    values = np.asarray(candela(d[..., 0], d[..., 1], d[..., 2]), dtype=np.float64).reshape(m, m)
     return np.maximum(values.reshape(size, 2, size, 2).max(axis=(1, 3)), 0.0).astype(np.float32)
 
 
 def table_lookup(table, x, y, z):
     """Nearest texel of a ``tabulate``d table toward local directions (x, y, z) (numpy arrays)."""
     size = table.shape[0]
+    z = np.where((x == 0) & (y == 0) & (z == 0), 1.0, z)         # (a point on the luminaire)
     px, py = unit_to_octahedral((x, y, z))
     i = np.clip(((px + 1.0) * (0.5 * size)).astype(np.int32), 0, size - 1)
     j = np.clip(((py + 1.0) * (0.5 * size)).astype(np.int32), 0, size - 1)
@@ -223,7 +231,7 @@ def alias_tables(pmf):
     return threshold, alias
 
 
-def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET):
+def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET, leading=NEAR):
     """The grid's arrays (numpy) over N luminaires: positions (N, 3), frames' rows (N, 3, 3),
     Y (N), ``candela(x, y, z)`` (local directions, arrays (P, N)) → (P, N), the least distance² of
     each (N; 0 for points)."""
@@ -235,7 +243,7 @@ def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET):
     lo, size, dims = layout(lo, hi, n, budget)
     weights = cell_weights(lo, size, dims, positions, rows, np.asarray(luminance, dtype=np.float64), candela,
                            d_floor)
-    near, alpha, best, masses, pmf = distributions(weights)
+    near, alpha, best, masses, pmf = distributions(weights, near=leading)
     threshold, alias = alias_tables(masses)
     return {"lo": lo, "size": size, "dims": dims, "count": n, "best": best, "pmf": pmf,
             "threshold": threshold, "alias": alias, "near": near, "alpha": alpha}
@@ -334,8 +342,11 @@ class LightGrid:
         luminaires by exact weight; else one from the cached distribution q:
         p(i) = α [i leading] w_i / Σ w + (1 − α) q(i)."""
         row = self.row(p, n)
-        alpha = dr.gather(mi.Float, self.alpha, row, active)
         u = mi.Float(u)
+        if not self.near_count:
+            index, v = self._cached(row, u, active)
+            return index, dr.gather(mi.Float, self.pmf, row * self.count + index, active), v
+        alpha = dr.gather(mi.Float, self.alpha, row, active)
         exact = u < alpha
         u_exact = _unit(u / dr.maximum(alpha, 1e-38))
         cached, v = self._cached(row, _unit((u - alpha) / dr.maximum(1.0 - alpha, 1e-38)), active)
@@ -347,10 +358,33 @@ class LightGrid:
 
     def pdf(self, p, n, index, weight, active=True):
         row = self.row(p, n)
+        if not self.near_count:
+            return dr.gather(mi.Float, self.pmf, row * self.count + index, active)
         alpha = dr.gather(mi.Float, self.alpha, row, active)
         _, _, share, _ = self._exact(row, weight, mi.Float(0.5), index, active)
         q = dr.gather(mi.Float, self.pmf, row * self.count + index, active)
         return dr.fma(alpha, share, (1.0 - alpha) * q)
+
+
+class CandelaTables:
+    """``tabulate``d tables (one per file) as one Dr.Jit array, read by nearest texel as
+    ``table_lookup`` reads them: the candela of the grid's exact weights (one gather, where the
+    solid's own lookup costs a bilinear texture and its frame)."""
+
+    def __init__(self, tables):
+        self.size = int(tables[0].shape[0])
+        self.values = mi.Float(np.concatenate([np.asarray(t, dtype=np.float32).ravel() for t in tables]))
+
+    def evaluate(self, local, layer=None, active=True):
+        local = mi.Vector3f(local)
+        l1 = dr.abs(local.x) + dr.abs(local.y) + dr.abs(local.z)
+        px, py = unit_to_octahedral((local.x, local.y, dr.select(l1 > 0, local.z, 1.0)))
+        i = mi.UInt32(dr.clip((px + 1.0) * (0.5 * self.size), 0.0, self.size - 1))
+        j = mi.UInt32(dr.clip((py + 1.0) * (0.5 * self.size), 0.0, self.size - 1))
+        texel = j * self.size + i
+        if layer is not None:
+            texel += layer * (self.size * self.size)
+        return dr.gather(mi.Float, self.values, texel, active)
 
 
 def _unit(x):
