@@ -91,7 +91,7 @@ class PhotometricArray:
         self.m_flags = mi.EmitterFlags.DeltaPosition
         self.selection = choice(props, PLUGIN, "selection", ("grid", "tree", "exact", "uniform"), "grid")
         self.cluster = props.get("cluster", 16)
-        self.leading = props.get("leading", 4)
+        self.leading = props.get("leading", 2)
         if not (isinstance(self.leading, int) and 0 <= self.leading <= 16):
             raise plugin_error(PLUGIN, "leading", f"must be an integer in 0..16, got {self.leading!r}")
         if not (isinstance(self.cluster, int) and 1 <= self.cluster <= 64):
@@ -108,6 +108,7 @@ class PhotometricArray:
                 if getattr(value, "surface", None) is not None:
                     raise plugin_error(PLUGIN, key, "near_field is not supported for a member: make it a "
                                                     "separate photometric_point")
+                value.in_array = True             # (see photometric_point.in_array)
                 self.members.append(value)
                 # XML children are named by their id (the parser names them _arg_N)
                 self.names.append(value.id() if value.id() and key.startswith("_") else key)

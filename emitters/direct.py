@@ -95,7 +95,7 @@ class PhotometricDirect:
         if getattr(em, "surface", None) is None:
             facing = active & (cos > 0) & (dist > 0)
             visible = facing & ~scene.ray_test(si.spawn_ray_to(p), facing)
-            return dr.select(visible, brdf(w, facing) * em.eval_direction(si, ds, visible) * cos, 0.0)
+            return dr.select(visible, brdf(w, facing) * em.walk_eval(si, ds, visible) * cos, 0.0)
         # near_field: within its five-times distance the opening lights the receiver, seen as
         # its centre is (the one shadow ray each lane traces; the centre itself may lie behind
         # the receiver's plane, so near lanes test it whatever the cosine)
@@ -103,7 +103,7 @@ class PhotometricDirect:
         facing = active & ~near & (cos > 0) & (dist > 0)
         clear = ~scene.ray_test(si.spawn_ray_to(p), facing | near)
         visible, seen = facing & clear, near & clear
-        far = dr.select(visible, brdf(w, facing) * em.eval_direction(si, ds, visible) * cos, 0.0)
+        far = dr.select(visible, brdf(w, facing) * em.walk_eval(si, ds, visible) * cos, 0.0)
         return far + dr.select(seen, em.walk_opening(si, brdf, seen), 0.0)
 
     def _array(self, scene, em, si, brdf, active):
@@ -143,6 +143,7 @@ class PhotometricDirect:
                                      **{f"m{i:05d}": em for i, em in enumerate(ems)}))
         for em, name in zip(ems, names):          # Mitsuba's loader renamed them after their keys
             em.set_id(name)
+            em.in_array = False                    # (still the scene's own luminaires: see in_array)
         return self._array(scene, gathered, si, brdf, active)
 
     def _panels(self, scene, em, si, brdf, active):

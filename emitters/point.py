@@ -163,7 +163,15 @@ class PhotometricPoint(SharedLuminaire):
         return self._spectrum(surface_interaction(wavelengths), active)
 
     # -- sampling ------------------------------------------------------------
+    # A member of a photometric_array is never sampled by the scene (the array answers for
+    # it), but Dr.Jit traces every live emitter into every emitter call of every render: its
+    # Mitsuba-facing methods then record nothing (measured: 256 members traced in full added
+    # ~0.15 s to each render). The walks photometric_direct takes call ``walk_eval``.
+    in_array = False
+
     def sample_direction(self, it, sample, active=True):
+        if self.in_array:
+            return dr.zeros(mi.DirectionSample3f), mi.Spectrum(0.0)
         p = self._position()
         d = mi.Vector3f(p - it.p)
         dist = dr.norm(d)
@@ -178,7 +186,7 @@ class PhotometricPoint(SharedLuminaire):
             r = dr.norm(to_y)
             near_ds = direction_sample(self, it, y, n, code, to_y / dr.maximum(r, 1e-30), r, 1.0, True)
             ds = dr.select(near, near_ds, ds)
-        return ds, self.eval_direction(it, ds, active)
+        return ds, self.walk_eval(it, ds, active)
 
     def _opening_point(self, sample, active):
         """A world point on the opening for uniforms ``sample``: (point, normal, its code)."""
@@ -203,6 +211,11 @@ class PhotometricPoint(SharedLuminaire):
         return mi.Float(0.0)
 
     def eval_direction(self, it, ds, active=True):
+        if self.in_array:
+            return mi.Spectrum(0.0)
+        return self.walk_eval(it, ds, active)
+
+    def walk_eval(self, it, ds, active=True):
         """Illuminance-giving intensity/d² arriving at `it` from the light (0 at d = 0); in the
         near field (``near_field``), what the opening point ``ds`` holds sends there.
         The geometry is the light's own position (ds.p is that point): integrators such as
@@ -233,6 +246,8 @@ class PhotometricPoint(SharedLuminaire):
         return value
 
     def sample_ray(self, time, wavelength_sample, spatial_sample, direction_sample, active=True):
+        if self.in_array:
+            return dr.zeros(mi.Ray3f), mi.Spectrum(0.0)
         si = dr.zeros(mi.SurfaceInteraction3f)
         wavelengths, weight = self.intensity.sample_spectrum(si, shifted(wavelength_sample), active)
         weight = weight * (self.scale * self.color_norm)
@@ -275,6 +290,8 @@ class PhotometricPoint(SharedLuminaire):
         """Wavelengths and the intensity towards world-space ``si.wi`` (ptracer's
         connection to the sensor); isotropic weight where ``si.wi`` is zero."""
         wavelengths, weight = self.intensity.sample_spectrum(si, shifted(sample), active)
+        if self.in_array:
+            return wavelengths, weight * 0.0
         if self.luminaire is not None:
             norm2 = dr.squared_norm(si.wi)
             candela = self._candela(self._local(si.wi))

@@ -1,12 +1,16 @@
 """Scenes of many luminaires against the same number of Mitsuba built-ins: load time, first
 render, steady render and resident memory, each configuration in a fresh process.
 
-    python scripts/bench_scale.py [--n 1 4 16 64 256] [--kinds point array area] [--out docs/bench_scale]
+    python scripts/bench_scale.py [--n 1 4 16 64 256] [--kinds point array area panels] [--layout grid|hall]
+                                  [--res 256] [--spp 128] [--rounds R] [--out docs/bench_scale]
 
 N luminaires on a grid 1 m apart, 3 m over a floor, aimed down; 256², path tracing (depth 3),
 ``--spp`` samples (128, as the issue measured). ``point``: N ``photometric_point`` of one file (and
 of 4 files) against N built-in ``point``; ``array``: one ``photometric_array`` of N members (light
 tree selection, of one file and of 4 files; and uniform selection) against N ``point``;
+``--layout hall`` puts them 2.5 m apart, 2.8 m up, each yawed 17° from the last, over a floor
+with boxes, all of one corpus file (a hall the other benchmarks do not use). The selections are
+the grid (the default), the tree (``_tree``) and uniform (``_uniform``).
 ``area``: N ``photometric_area`` 0.3 m panels against N built-in ``area``
 lights on the same rectangles; ``panels``: the same panels as one ``photometric_panels`` mesh per
 file (light tree selection, of one file and of 4 files; and uniform selection). A built-in/built-in pair in the same run is the control for the
@@ -27,10 +31,12 @@ import sys
 
 import numpy as np
 
-from _common import grid_scene, mitsuba
+from _common import grid_scene, mitsuba, selection_options
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 FILES = [os.path.join(HERE, "..", "scenes", "luminaires", f"{n}.ies") for n in ("troffer", "batwing", "wallwasher", "road")]
+# the hall's luminaire: a real file of the corpus (the bundled troffer where the corpus is absent)
+HALL_FILE = os.path.join(HERE, "..", "..", "shared", "photometry", "real", "eulumdat-rs__Indoor_60W_120G_5300LM_5000K_OVNI.ies")
 
 
 CONFIGS = {"point": [("point", 1), ("point", 1), ("photometric_point", 1), ("photometric_point", 4)],
@@ -46,22 +52,45 @@ def start_mitsuba():
     return mi
 
 
-def build(mi, n, light, files, spp, res):
+def hall_scene(mi, n, res, spp):
+    """The ``hall`` layout: places on a 2.5 m grid 2.8 m up, each yawed 17° from the last, over a
+    floor with a 1 m box between every other four places (the occluders), ``path`` depth 3.
+    Returns (the scene dict, side, spacing, height, yaw per place)."""
+    T = mi.ScalarTransform4f
+    scene, side = grid_scene(mi, n, res, spp)
+    size = 2.5 * side
+    scene["sensor"]["to_world"] = T().look_at(origin=[size / 2, -0.6 * size, 0.5 * size + 3],
+                                              target=[size / 2, size / 2, 0], up=[0, 0, 1])
+    scene["floor"]["to_world"] = T().translate([size / 2 - 1.25, size / 2 - 1.25, 0]).scale(size / 2 + 2)
+    for j in range(0, side - 1, 2):
+        for i in range(0, side - 1, 2):
+            scene[f"box{i}_{j}"] = {"type": "cube", "bsdf": {"type": "diffuse"},
+                                    "to_world": T().translate([2.5 * i + 1.25, 2.5 * j + 1.25, 0.5]).scale(0.5)}
+    return scene, side, 2.5, 2.8, 17.0
+
+
+def build(mi, n, light, files, spp, res, layout="grid"):
     """The scene of N luminaires of a configuration, loaded."""
     from emitters.panels import panels_mesh
     T = mi.ScalarTransform4f
-    scene, side = grid_scene(mi, n, res, spp)
+    if layout == "hall":
+        scene, side, step, height, yaw = hall_scene(mi, n, res, spp)
+    else:
+        (scene, side), step, height, yaw = grid_scene(mi, n, res, spp), 1.0, 3.0, 0.0
     panels = {}
-    selection = {"uniform": "uniform", "tree": "tree"}.get(light.rsplit("_", 1)[-1], "grid")
+    suffix = light.rsplit("_", 1)[-1]
+    options = selection_options(suffix) if suffix not in ("point", "array", "panels") else {"selection": "grid"}
+    hall_file = HALL_FILE if os.path.exists(HALL_FILE) else FILES[0]
     for i in range(n):
-        pose = T().translate([float(i % side), float(i // side), 3.0]).rotate([1, 0, 0], 180)
-        f = FILES[i % files]
+        pose = T().translate([step * (i % side), step * (i // side), height]).rotate([0, 0, 1], yaw * i) \
+            .rotate([1, 0, 0], 180)
+        f = hall_file if layout == "hall" else FILES[i % files]
         if light == "point":
             scene[f"l{i}"] = {"type": "point", "to_world": pose, "intensity": 200.0}
         elif light == "photometric_point":
             scene[f"l{i}"] = {"type": "photometric_point", "filename": f, "to_world": pose}
         elif light.startswith("photometric_array"):
-            scene.setdefault("lamps", {"type": "photometric_array", "selection": selection})[f"l{i}"] = \
+            scene.setdefault("lamps", {"type": "photometric_array", **options})[f"l{i}"] = \
                 {"type": "photometric_point", "filename": f, "to_world": pose}
         elif light.startswith("photometric_panels"):
             panels.setdefault(f, []).append(np.array((pose @ T().scale(0.15)).matrix))
@@ -72,8 +101,7 @@ def build(mi, n, light, files, spp, res):
             scene[f"l{i}"] = {"type": "rectangle", "to_world": pose @ T().scale(0.15),
                               "emitter": {"type": "photometric_area", "filename": f}}
     for k, (f, poses) in enumerate(panels.items()):
-        scene[f"panels{k}"] = panels_mesh(mi, poses, {"type": "photometric_panels", "filename": f,
-                                                      "selection": selection})
+        scene[f"panels{k}"] = panels_mesh(mi, poses, {"type": "photometric_panels", "filename": f, **options})
     return mi.load_dict(scene)
 
 
@@ -88,19 +116,19 @@ def render_time(mi, scene):
     return time.perf_counter() - t
 
 
-def child(n, light, files, spp, res):
+def child(n, light, files, spp, res, layout="grid"):
     """Run in the fresh process: build, load, render, measure."""
     import resource
     import time
     mi = start_mitsuba()
     start = time.perf_counter()
-    s = build(mi, n, light, files, spp, res)
+    s = build(mi, n, light, files, spp, res, layout)
     load = time.perf_counter() - start
     first = render_time(mi, s)
     steady = sorted(render_time(mi, s) for _ in range(3))[1]
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-    return {"n": n, "light": light, "files": files, "load_s": load, "first_s": first, "steady_s": steady,
-            "rss_mb": rss}
+    return {"n": n, "light": light, "files": files, "layout": layout, "spp": spp, "res": res, "load_s": load,
+            "first_s": first, "steady_s": steady, "rss_mb": rss}
 
 
 def table(rows):
@@ -144,7 +172,10 @@ def main():
     ap.add_argument("--out", default="out/bench_scale")
     ap.add_argument("--rounds", type=int, default=1,
                     help="run every configuration of an N this many times in turn (fresh processes); medians")
-    ap.add_argument("--child", nargs=5, help=argparse.SUPPRESS)
+    ap.add_argument("--layout", choices=["grid", "hall"], default="grid",
+                    help="grid: 1 m apart, 3 m up, aimed down; hall: 2.5 m apart, 2.8 m up, yawed 17° in turn, "
+                         "boxes on the floor, one corpus file")
+    ap.add_argument("--child", nargs=6, help=argparse.SUPPRESS)
     ap.add_argument("--table", metavar="JSON", nargs="+", help="print the tables of earlier runs and exit")
     args = ap.parse_args()
     if args.table:
@@ -155,19 +186,19 @@ def main():
         print(table(rows))
         return
     if args.child:
-        n, light, files, spp, res = args.child
-        print(json.dumps(child(int(n), light, int(files), int(spp), int(res))))
+        n, light, files, spp, res, layout = args.child
+        print(json.dumps(child(int(n), light, int(files), int(spp), int(res), layout)))
         return
     env = dict(os.environ, PHOTOMETRY_CACHE="0")
     rows = []
     for kind in args.kinds:
-        configs = CONFIGS[kind]
+        configs = [c for c in CONFIGS[kind] if args.layout == "grid" or c[1] == 1]     # the hall: one file
         for n in args.n:
             runs = [[] for _ in configs]
             for _ in range(args.rounds):
                 for (light, files), done in zip(configs, runs):
                     run = subprocess.run([sys.executable, __file__, "--child", str(n), light, str(files),
-                                          str(args.spp), str(args.res)], capture_output=True, text=True, env=env,
+                                          str(args.spp), str(args.res), args.layout], capture_output=True, text=True, env=env,
                                          timeout=1800)
                     if run.returncode != 0:
                         raise SystemExit(run.stderr[-2000:])

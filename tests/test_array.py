@@ -92,9 +92,20 @@ def test_light_tracing_through_an_array_matches_path_tracing():
     assert abs(light.mean() / path.mean() - 1) < 0.02
 
 
-def independent_weights(s, p, n):
+def nearest_texel(table, local):
+    """The octahedral-map texel of a unit direction (float64, written from the map's definition:
+    (x, y) / (|x| + |y| + |z|), the lower half folded over the diagonals)."""
+    x, y, z = local / np.abs(local).sum()
+    if z < 0:
+        x, y = (1.0 - abs(y)) * np.sign(x), (1.0 - abs(x)) * np.sign(y)
+    size = table.shape[0]
+    return float(table[min(int((y + 1.0) * 0.5 * size), size - 1), min(int((x + 1.0) * 0.5 * size), size - 1)])
+
+
+def independent_weights(s, p, n, tabulated=False):
     """float64 exact selection weights at p with normal n: Y·I(ω)/d²·(max(n·ω, 0) + 0.05), I from
-    each member's solid (numpy), Y its scale × colour norm."""
+    each member's solid (numpy; ``tabulated``: the grid's table of it, nearest texel), Y its
+    scale × colour norm."""
     em = s.emitters()[0]
     from photometry.solid import evaluate_many
     from emitters.sampling.frames import luminaire_frame
@@ -106,7 +117,11 @@ def independent_weights(s, p, n):
         dist = np.linalg.norm(d)
         rows = luminaire_frame(pose[:3, :3])
         local = rows @ (-d / dist)
-        cd = float(evaluate_many(m.solid, local[None, :])[0])
+        if tabulated:
+            from emitters.sampling.lightgrid import candela_table
+            cd = nearest_texel(candela_table(m.solid), local)
+        else:
+            cd = float(evaluate_many(m.solid, local[None, :])[0])
         y = float(np.array(m.scale * m.color_norm).ravel()[0])
         from emitters.luminaires import texture_luminance
         y *= texture_luminance(m.intensity)
@@ -119,7 +134,7 @@ def independent_probabilities(s, p, n):
     tree's (the product of float64 child importances along each leaf's path, times the exact
     share inside the leaf)."""
     em = s.emitters()[0]
-    w = independent_weights(s, p, n)
+    w = independent_weights(s, p, n, tabulated=em.selection == "grid")
     if em.selection == "exact":
         return w / w.sum()
     if em.selection == "grid":
@@ -242,10 +257,14 @@ def test_several_files_are_read_from_one_stacked_texture_as_from_their_own():
         np.testing.assert_allclose(stacked, own, rtol=1e-4, atol=1e-5 * own.max())
 
 
-def test_prb_gradient_with_respect_to_a_member_position_equals_finite_differences():
-    """Mitsuba's prb through the array's light tree: d(mean floor radiance)/d(x of the
-    wall-washer member) within 2 % of central differences at the same seeds (measured 1 %)."""
-    arr = {"type": "photometric_array"}
+@pytest.mark.parametrize("selection,spp", [("grid", 256), ("tree", 64)])
+def test_prb_gradient_with_respect_to_a_member_position_equals_finite_differences(selection, spp):
+    """Mitsuba's prb through the array's selection: d(mean floor radiance)/d(x of the
+    wall-washer member) within 2 % of central differences at the same seeds (measured: the tree
+    0.01 %, the grid 0.3 %). The grid's cached tables are rebuilt for each side of the
+    difference, which decorrelates the two renders more than the tree's continuous weights do:
+    at 64 spp its difference is 12 % off the gradient (which equals the tree's), hence 256."""
+    arr = {"type": "photometric_array", "selection": selection}
     for i, (x, f) in enumerate([(-0.8, TROFFER), (0.3, WALL), (1.0, TROFFER)]):
         arr[f"m{i}"] = {"type": "photometric_point", "filename": f,
                         "to_world": T().translate([x, 0.2 * i, 1.6]).rotate([1, 0, 0], 180).rotate([0, 1, 0], 10.0 * i)}
@@ -253,7 +272,7 @@ def test_prb_gradient_with_respect_to_a_member_position_equals_finite_difference
                       "sensor": {"type": "orthographic",
                                  "to_world": T().look_at(origin=[0, 0, 5], target=[0, 0, 0], up=[0, 1, 0]).scale([2, 2, 1]),
                                  "film": {"type": "hdrfilm", "width": 32, "height": 32, "rfilter": {"type": "box"}},
-                                 "sampler": {"type": "independent", "sample_count": 64}},
+                                 "sampler": {"type": "independent", "sample_count": spp}},
                       "floor": {"type": "rectangle", "to_world": T().scale(2), "bsdf": {"type": "diffuse"}}, "lamps": arr})
     params = mi.traverse(s)
 

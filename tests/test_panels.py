@@ -105,15 +105,15 @@ def test_photometric_direct_counts_the_panels_work_as_the_rectangles():
 
 
 @pytest.mark.parametrize("filename", [None, WALL], ids=["Lambertian", "wall-washer"])
-@pytest.mark.parametrize("options", [{}, {"selection": "uniform"}], ids=["tree", "uniform"])
-def test_selection_is_unbiased_with_mis_and_the_tree_beats_separate_emitters(options, filename):
+@pytest.mark.parametrize("options", [{}, {"selection": "uniform"}], ids=["grid", "uniform"])
+def test_selection_is_unbiased_with_mis_and_the_grid_beats_separate_emitters(options, filename):
     """Mitsuba's direct integrator with one emitter and one BSDF sample (MIS: pdf_direction of
     the panel a BSDF ray hits), 16 independent traces of the camera rays of a 32 × 32 view at 16
     a pixel, against photometric_direct on the same rays with point_ratio 50 (by default it
     takes a panel farther than 5 sizes as a point, the lighting five-times rule: −0.65 % on
     these wall-washers' floor, measured; at 50, +0.07 ± 0.04 %): the mean difference within 3
     standard errors (and, for the wall-washers, 0.2 % for the walk's leaf-centre radiance); the
-    six separate rectangles alike. With the tree, the per-pixel MSE (against photometric_direct
+    six separate rectangles alike. With the grid selection (the default), the per-pixel MSE (against photometric_direct
     on each pixel's rays) at least 3× lower than the separate rectangles' (Mitsuba's uniform
     choice of emitter; measured 300× Lambertian, 30× wall-washers; uniform selection: the same
     MSE as separate emitters)."""
@@ -131,7 +131,7 @@ def test_selection_is_unbiased_with_mis_and_the_tree_beats_separate_emitters(opt
     exact = trace(s, {"type": "photometric_direct", "point_ratio": 50.0}, ray).mean()
     for name, r in out.items():
         assert abs(r["mean"] - exact) <= 3 * r["se"] + slack * exact, (name, exact, out)
-    if options.get("selection", "tree") == "tree":
+    if options.get("selection", "grid") == "grid":
         assert out["separate"]["mse"] > 3.0 * out["panels"]["mse"], out
 
 
@@ -152,11 +152,14 @@ CHI2_RECEIVERS = {"under a panel": ((-1.5, 0.0, 1.2), (0.0, 0.0, 1.0)),
                   "tilted, far": ((1.0, 3.0, -2.0), (0.3, -0.5, 0.8))}
 
 
-# The light tree from every receiver; the uniform choice, single-panel leaves and Mitsuba's own area
-# light (the harness's control) from the receiver between the panels, where every panel is seen.
-CHI2_CASES = {f"tree-{r}": ({}, r) for r in sorted(CHI2_RECEIVERS)}
-CHI2_CASES.update({"uniform-between panels": ({"selection": "uniform"}, "between panels"),
-                   "tree-1-between panels": ({"cluster": 1}, "between panels"),
+# The grid (the default: cached cells alone) from every receiver; its leading panels by exact
+# weight, the light tree (leaves of 8, and of 1), the uniform choice and Mitsuba's own area light
+# (the harness's control) from the receiver between the panels, where every panel is seen.
+CHI2_CASES = {f"grid-{r}": ({}, r) for r in sorted(CHI2_RECEIVERS)}
+CHI2_CASES.update({"grid, 2 leading-between panels": ({"leading": 2}, "between panels"),
+                   "tree-between panels": ({"selection": "tree"}, "between panels"),
+                   "uniform-between panels": ({"selection": "uniform"}, "between panels"),
+                   "tree-1-between panels": ({"selection": "tree", "cluster": 1}, "between panels"),
                    "Mitsuba area (control)-between panels": (None, "between panels")})
 
 
@@ -169,11 +172,12 @@ def test_direction_sampling_passes_chi2(options, receiver):
     assert test.run(significance_level=0.01), f"{options} from {receiver}: p = {test.p_value:.3g}\n{test.messages}"
 
 
-def test_selection_probabilities_sum_to_one_and_match_the_sampled_panels():
+@pytest.mark.parametrize("options", [{}, {"leading": 2}, {"selection": "tree"}], ids=["grid", "grid-2", "tree"])
+def test_selection_probabilities_sum_to_one_and_match_the_sampled_panels(options):
     """At receivers near and far, the probabilities of all six panels sum to 1, and the panels
     that sample_direction picks (named in ds.uv) follow them (Mitsuba's χ² on the index line)."""
     from mitsuba.chi2 import ChiSquareTest, LineDomain
-    s = scene(panels(dimming=[1.0, 0.4, 1.3, 0.2, 0.8, 2.0]))
+    s = scene(panels(dimming=[1.0, 0.4, 1.3, 0.2, 0.8, 2.0], **options))
     em = s.emitters()[0]
     for p, n in [((-1.5, 0.0, 1.7), (0, 0, 1)), ((0.2, 0.1, 0.0), (0, 0, 1)), ((4.0, 3.0, -6.0), (0.6, 0, 0.8))]:
         def at(width):

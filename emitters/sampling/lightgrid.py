@@ -25,6 +25,8 @@ rounded out to whole metres, in cells as fine as ``BUDGET`` entries (cells × bu
 """
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import drjit as dr
 import mitsuba as mi
@@ -41,6 +43,7 @@ BUDGET = 1 << 22                             # table entries (cells × buckets �
 MAX_CELLS = 1 << 15
 TOP = 32                                     # luminaires a cell's alias table names (the rest: uniform)
 NEAR = 4                                     # a cell's leading luminaires, chosen among by exact weights
+WORKERS = max(1, min(os.cpu_count() or 1, 8))
 _AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 
 
@@ -162,11 +165,26 @@ def _bucket_weights(points, positions, rows, luminance, candela, d_floor):
     shape = points.shape[:-1]
     flat = points.reshape(-1, 3)
     out = np.empty((BUCKETS, len(flat), len(positions)), dtype=np.float32)
-    chunk = max(1, (1 << 20) // len(positions))
-    for start in range(0, len(flat), chunk):
+    chunk = max(1, min((1 << 19) // len(positions), -(-len(flat) // WORKERS)))
+
+    def fill(start):
         value, w = point_weights(flat[start:start + chunk], positions, rows, luminance, candela, d_floor)
         out[:, start:start + chunk] = value[None] * bucket_factors(w)
+    _in_parallel(fill, range(0, len(flat), chunk))
     return out.reshape((BUCKETS,) + shape + (len(positions),))
+
+
+def _in_parallel(work, items):
+    """``work(item)`` for every item on ``WORKERS`` threads (numpy lets go of the GIL in its
+    loops: the grid's build is numpy on host arrays only, since it may run while Mitsuba
+    records a kernel)."""
+    items = list(items)
+    if WORKERS == 1 or len(items) == 1:
+        for item in items:
+            work(item)
+        return
+    with ThreadPoolExecutor(WORKERS) as pool:
+        list(pool.map(work, items))
 
 
 def cell_weights(lo, size, dims, positions, rows, luminance, candela, d_floor):
@@ -243,8 +261,14 @@ def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET, lead
     lo, size, dims = layout(lo, hi, n, budget)
     weights = cell_weights(lo, size, dims, positions, rows, np.asarray(luminance, dtype=np.float64), candela,
                            d_floor)
-    near, alpha, best, masses, pmf = distributions(weights, near=leading)
-    threshold, alias = alias_tables(masses)
+    parts = [None] * WORKERS
+    blocks = np.array_split(np.arange(len(weights)), WORKERS)
+
+    def tables(k):
+        near, alpha, best, masses, pmf = distributions(weights[blocks[k]], near=leading)
+        parts[k] = (near, alpha, best, pmf) + alias_tables(masses)
+    _in_parallel(tables, range(WORKERS))
+    near, alpha, best, pmf, threshold, alias = (np.concatenate(x) for x in zip(*parts))
     return {"lo": lo, "size": size, "dims": dims, "count": n, "best": best, "pmf": pmf,
             "threshold": threshold, "alias": alias, "near": near, "alpha": alpha}
 
