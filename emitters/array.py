@@ -1,19 +1,26 @@
 """``photometric_array``: many point luminaires as one Mitsuba emitter, the luminaire of each light
-sample chosen by importance through a light tree.
+sample chosen by importance: from distributions cached per region of the scene (the default), or
+through a light tree.
 
 Mitsuba picks one emitter per light sample uniformly (or by ``sampling_weight``), whatever the
 shading point: under 48 luminaires a desk mostly samples luminaires across the room that add
-nothing. An array holds its luminaires as members and picks one per light sample by its bounded
-contribution at the shading point, descending a light tree (``emitters.sampling.lighttree``): O(log N)
-nodes per sample, each bounding its luminaires' positions, nadir directions, emission cones
-(from each file's solid) and peak intensities. The chosen member's contribution is divided by its
-exact probability (the product along the tree path; unbiased: every member that can light a
-point keeps a non-zero probability), which is also reported as the sample's ``pdf`` so ``prb``
-scales its gradients alike. Light tracing picks members in proportion to their flux.
+nothing. An array holds its luminaires as members and picks one per light sample by its
+contribution at the shading point. The ``grid`` selection (``emitters.sampling.lightgrid``)
+caches, per cell of a grid around the members and per receiver-normal bucket, how much each
+member can give there (its file's candela, distance, receiver cosine), at first use; a sample
+reads the cell's distribution through an alias table and splits its ``leading`` members by
+their exact unoccluded illuminance at the receiver: a few gathers, whatever N. The ``tree``
+descends a light tree (``emitters.sampling.lighttree``): O(log N) nodes per sample, each
+bounding its luminaires' positions, nadir directions, emission cones and peak intensities, then
+the exact choice in a leaf. Either way the chosen member's contribution is divided by its exact
+probability (unbiased: every member that can light a point keeps a non-zero probability), which
+is also reported as the sample's ``pdf`` so ``prb`` scales its gradients alike. Light tracing
+picks members in proportion to their flux.
 
 The members' poses, dimming and colours are stored as Dr.Jit arrays (rebuilt when a member is
 edited) and read by index, so a render traces one member evaluation per distinct file and
-colour, not one per luminaire: the traced code and the per-sample cost do not grow with N.
+colour, not one per luminaire: the traced code and the per-sample cost do not grow with N (the
+members themselves record nothing into renders: see ``photometric_point.in_array``).
 
 Parameters
 ----------
@@ -23,10 +30,13 @@ nested ``photometric_point`` emitters
     dict: ``{"type": "photometric_array", "a": {"type": "photometric_point", …}, …}``. Edited
     through ``mi.traverse`` under the array's name (``lamps.a.to_world``, ``lamps.a.scale``);
     their scale and pose stay differentiable.
-selection : string, default "tree"
-    ``"tree"`` (above); ``"exact"``: pᵢ ∝ Yᵢ Iᵢ(ωᵢ)/dᵢ² · (max(n·ωᵢ, 0) + 0.05), the unoccluded
-    illuminance of every member at the shading point (the best choice without visibility, at
-    O(N) per sample); ``"uniform"``: 1/N (for comparison).
+selection : string, default "grid"
+    ``"grid"`` (above); ``"tree"`` (above); ``"exact"``: pᵢ ∝ Yᵢ Iᵢ(ωᵢ)/dᵢ² · (max(n·ωᵢ, 0) + 0.05),
+    the unoccluded illuminance of every member at the shading point (the best choice without
+    visibility, at O(N) per sample); ``"uniform"``: 1/N (for comparison).
+leading : integer, default 2
+    For the grid: how many of each cell's leading members are chosen among by the exact weight
+    above at the receiver (0 … 16; 0: the cached distribution alone, the cheapest).
 cluster : integer, default 16
     Members per light-tree leaf; the tree picks a leaf, then one of its members by the exact
     weight above (1 … 64).

@@ -3,8 +3,8 @@
 An office ceiling of 200 troffers as 200 ``photometric_area`` emitters is 200 Python emitters,
 each traced on every render. Here the troffers are the quads of one mesh carrying one emitter:
 the render traces one emitter whatever the count, each lane reading its luminaire's corners from
-the mesh, and the luminaire of each light sample is chosen by importance (the light tree of
-``photometric_array``) or uniformly. Each luminaire then is a ``photometric_area`` rectangle:
+the mesh, and the luminaire of each light sample is chosen by importance (the cached grid or
+the light tree of ``photometric_array``) or uniformly. Each luminaire then is a ``photometric_area`` rectangle:
 the same solid-angle bintree, the same radiance, the same frame.
 
 The mesh (``panels_mesh`` in Python, ``write_panels_ply`` for XML) holds luminaire i as vertices
@@ -23,10 +23,17 @@ tilt_deg, levels, tolerance, mode, method, resolution
 dimming : string, optional
     One non-negative factor per panel ("1 0.5 …"); ``mi.traverse`` exposes it as a Float array
     of the panel count (differentiable), the panels' corners as the mesh's ``vertex_positions``.
-selection : string, default "tree"
+selection : string, default "grid"
+    ``"grid"``: distributions over the panels cached per cell of a grid around them and per
+    receiver-normal bucket (``emitters.sampling.lightgrid``), read through an alias table;
     ``"tree"``: a light tree over the panels' centres, nadir directions and profiles, then one
-    panel of the leaf by its unoccluded illuminance estimate (exact probabilities, so MIS and
-    every integrator stay unbiased); ``"uniform"``: 1/N, as Mitsuba picks its emitters.
+    panel of the leaf by its unoccluded illuminance estimate; ``"uniform"``: 1/N, as Mitsuba picks
+    its emitters. The probabilities are exact either way, so MIS and every integrator stay unbiased.
+leading : integer, default 0
+    For the grid: how many of each cell's leading panels are chosen among by their exact
+    unoccluded illuminance at the receiver (0 … 16). Each costs a weight at every light sample
+    and at every MIS evaluation; measured, the cached distribution alone gives panels as low a
+    noise at equal time (docs/benchmarks.md).
 cluster : integer, default 8
     Panels per light-tree leaf (1 … 64).
 sampling_weight : float, default 1

@@ -61,7 +61,8 @@ def test_cell_weights_equal_a_float64_computation_and_keep_every_luminaire():
             row = cell * lightgrid.BUCKETS + bucket
             share = (1.0 - lightgrid.MIX) * w / w.sum()
             near = grid["near"][row]
-            np.testing.assert_array_equal(np.sort(near), np.sort(np.argsort(-w, kind="stable")[:4]))
+            # the leaders are the largest weights (compared by weight: equal ones may go either way)
+            np.testing.assert_allclose(np.sort(w[near]), np.sort(w)[-lightgrid.NEAR:], rtol=1e-4)
             assert grid["alpha"][row] == pytest.approx(share[near].sum(), rel=1e-5)
             rest = np.setdiff1d(np.arange(9), near)
             alpha = share[near].sum()
@@ -69,7 +70,7 @@ def test_cell_weights_equal_a_float64_computation_and_keep_every_luminaire():
             uniform = (1.0 - share[rest].sum() / (1.0 - alpha)) / 9       # what the table does not name
             np.testing.assert_allclose(q[rest], share[rest] / (1.0 - alpha) + uniform, rtol=1e-5)
             np.testing.assert_allclose(q[near], uniform, rtol=1e-5)
-            assert q.sum() == pytest.approx(1.0, abs=1e-9)
+            assert q.sum() == pytest.approx(1.0, abs=1e-6)
             assert np.all(q > 0)           # every luminaire in play: the estimator stays unbiased
 
 

@@ -1,30 +1,39 @@
-"""Cached selection distributions: for each cell of a grid around the luminaires and each of
-seven receiver-normal buckets, the probability of every luminaire, sampled in O(1) through an
-alias table (Walker's method, Vose's construction) and read back exactly for the pdf.
+"""Cached selection distributions (the ``grid`` selection of ``photometric_array`` and
+``photometric_panels``): per cell of a grid around the luminaires and per receiver-normal bucket,
+a distribution over the luminaires made once, at first use, and at every light sample a few
+gathers, with each cell's leading luminaires split by their exact weights at the receiver.
 
-The light tree (``lighttree``) decides per shading point and pays for it on every sample: a
-descent of node importances, then the exact weights of a leaf's luminaires, ≈ 270 ns a sample at
-N = 256 against ≈ 23 ns for a uniform pick (docs/benchmarks.md). Here the decision is made once,
-when the emitter is first used: for every cell the weight of luminaire i is
+The light tree (``lighttree``) decides at every shading point and pays for it on every sample:
+a descent of node importances, then the exact weights of a leaf's luminaires, ≈ 190–270 ns a
+sample at N = 256 against ≈ 17–23 ns for a uniform pick (docs/benchmarks.md). Here, for every
+cell and bucket, the weight of luminaire i is
 
-    w_i = max over the cell's 8 corners and its centre of  Y_i I_i(ω) / d² · (cos⁺(θ − θ_B) + ε)
+    w_i = max over the cell's 8 corners and its centre of  Y_i I_i(ω) / d² · (cos⁺θ + ε)
 
-(Y_i the luminance of its colour × scale, I_i its candela toward the point, d its distance, at
-least ``d_floor``; θ the angle between the bucket's axis and the direction to the luminaire, θ_B
-the bucket's half-angle, ε the tree's receiver-cosine floor; the seventh bucket, for receivers
-without a normal, drops the cosine), and its probability p_i = (1 − MIX) w_i / Σw + MIX / N. The
-uniform share keeps every luminaire that can light a point in play (the estimator is unbiased
-whatever the weights miss, as the tree's ``OUTSIDE`` share does), and a sample costs a cell
-index, two gathers for the alias table and one for the pdf.
+(Y_i the luminance of its colour × scale, I_i its candela toward the point from a 128 × 128
+octahedral table of its solid whose texels hold the largest of 2 × 2 samples, d the distance,
+at least ``d_floor``; θ the angle between the bucket's axis and the direction to the luminaire,
+ε the tree's receiver-cosine floor; the seventh bucket, for receivers without a normal, drops
+the cosine). Its share s_i = (1 − MIX) w_i / Σw. Then per row (cell × bucket):
 
-A receiver's bucket is its normal's dominant axis and sign (±x, ±y, ±z: normals within
-θ_B = arccos(1/√3) ≈ 54.7° of the axis). Receivers outside the grid use the nearest cell (still
-unbiased; a coarser choice). The grid covers the luminaires' box, widened by their spacing on
-every side, stretched along their mean nadir by ``reach`` (where their light lands) and
-rounded out to whole metres, in cells as fine as ``BUDGET`` entries (cells × buckets × N) allow.
+- the ``leading`` largest shares (S, their sum α) are chosen among, with probability α, in
+  proportion to their exact weights at the receiver (``weight``, given by the emitter);
+- the rest, with probability 1 − α, from a cached pmf q: the next largest shares up to ``TOP``
+  named in a Walker alias table (Vose's construction), and whatever share is left (MIX, at
+  least) picked uniformly among all N;
+
+so p(i) = α [i ∈ S] w_i / Σ_S w + (1 − α) q(i), exact, and what ``pdf`` returns (MIS and light
+tracing stay unbiased; every luminaire keeps at least MIX / N · (1 − α)). A sample costs a cell
+index, ``leading`` exact weights and four gathers. ``leading`` = 0 is the cached pmf alone.
+
+A receiver's bucket is its normal's dominant axis and sign (±x, ±y, ±z). Receivers outside the
+grid use the nearest cell (still unbiased; a coarser choice). The grid covers the luminaires'
+box, widened across their mean nadir by their spacing, stretched along it by ``reach`` (where
+their light lands) and rounded out to whole metres (a luminaire moved a little keeps the
+cells), in as many cells as ``BUDGET`` entries (cells × buckets × N) allow. The build is numpy
+(it may run while Mitsuba records a kernel, where Dr.Jit cannot evaluate), on a thread per core.
 """
 
-import math
 import os
 from concurrent.futures import ThreadPoolExecutor
 
@@ -37,14 +46,12 @@ from photometry.solid import octahedral_to_unit, unit_to_octahedral
 from .lighttree import EPSILON_COS
 
 BUCKETS = 7                                  # ±x, ±y, ±z by the normal's dominant axis; no normal
-HALF_ANGLE = math.acos(1.0 / math.sqrt(3.0))  # the widest normal of a bucket from its axis
 MIX = 1e-3                                   # uniform share of every cell's distribution (as the tree's OUTSIDE)
-BUDGET = 1 << 22                             # table entries (cells × buckets × N), 12 bytes each
+BUDGET = 1 << 22                             # table entries (cells × buckets × N), at most (half past 64)
 MAX_CELLS = 1 << 15
-TOP = 32                                     # luminaires a cell's alias table names (the rest: uniform)
-NEAR = 4                                     # a cell's leading luminaires, chosen among by exact weights
+TOP = 16                                     # luminaires a cell's alias table names (the rest: uniform)
+NEAR = 2                                     # a cell's leading luminaires, chosen among by exact weights
 WORKERS = max(1, min(os.cpu_count() or 1, 8))
-_AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.float64)
 
 
 def spacing(positions):
@@ -58,27 +65,32 @@ def spacing(positions):
 
 
 def region(positions, axes):
-    """The box (lo, hi) the grid covers: the luminaires' box widened by their spacing (at
-    least 1 m) and stretched along their mean nadir by ``reach`` = 3 spacings (4 … 30 m); where
-    the nadirs disagree, stretched that far every way."""
+    """The box (lo, hi) the grid covers: the luminaires' box widened across their mean nadir by
+    their spacing (at least 1 m) and by 1 m along it, then stretched along it by ``reach`` = 3
+    spacings (4 … 30 m), where their light lands; where the nadirs disagree, by ``reach`` every
+    way. Rounded out to whole metres, so that a luminaire moved a little (a finite difference,
+    a design step) keeps the cells where they were and the samples they give."""
     step = spacing(positions)
-    margin, reach = max(step, 1.0), float(np.clip(3.0 * step, 4.0, 30.0))
+    across, reach = max(step, 1.0), float(np.clip(3.0 * step, 4.0, 30.0))
     lo, hi = positions.min(axis=0), positions.max(axis=0)
     mean = axes.mean(axis=0)
     if np.linalg.norm(mean) > 0.5:
-        shift = reach * mean / np.linalg.norm(mean)
-        lo, hi = np.minimum(lo, lo + shift), np.maximum(hi, hi + shift)
+        nadir = mean / np.linalg.norm(mean)
+        margin = across * (1.0 - np.abs(nadir)) + np.abs(nadir)
+        lo, hi = lo - margin, hi + margin
+        lo, hi = np.minimum(lo, lo + reach * nadir), np.maximum(hi, hi + reach * nadir)
     else:
         lo, hi = lo - reach, hi + reach
-    # on a 1 m lattice, so that a luminaire moved a little (a finite difference, a design
-    # step) keeps the cells where they were and the samples they give
-    return np.floor(lo - margin), np.ceil(hi + margin)
+    return np.floor(lo), np.ceil(hi)
 
 
 def layout(lo, hi, n_members, budget=BUDGET):
     """Cells of the box: (lo, cell size per axis, cells per axis), cubic where the box allows,
-    at most budget / (N · BUCKETS) of them."""
-    cells = int(np.clip(budget // (n_members * BUCKETS), 1, MAX_CELLS))
+    budget / (N · BUCKETS) of them (half that beyond 64 luminaires, whose build would otherwise
+    take a first render's time: 0.17 s for 256; at most ``MAX_CELLS``)."""
+    if n_members > 64:                # (the build's time goes with the entries: a first render's share)
+        budget //= 2
+    cells = int(max(1, min(MAX_CELLS, budget // (n_members * BUCKETS))))
     extent = np.maximum(hi - lo, 1e-6)
     size = (np.prod(extent) / cells) ** (1.0 / 3.0)
     while True:
@@ -108,23 +120,24 @@ def bucket_factors(w):
 
 
 _TABLES = {}                                 # id(solid) → (solid, its table), once per file and process
-ISOTROPIC = np.ones((128, 128), dtype=np.float32)
+TABLE = 128                                  # the tabulated solids' octahedral maps: TABLE × TABLE
+ISOTROPIC = np.ones((TABLE, TABLE), dtype=np.float32)
 
 
-def candela_table(solid, size=128):
+def candela_table(solid, size=TABLE):
     """``tabulate``d once per solid and process."""
     if id(solid) not in _TABLES:
         _TABLES[id(solid)] = (solid, tabulate(solid, size))
     return _TABLES[id(solid)][1]
 
 
-def tabulate(solid, size=128):
+def tabulate(solid, size=TABLE):
     """A solid's candela on a size × size octahedral map of its local directions, each texel the
     largest of 2 × 2 samples in it (numpy): the grid's weights read it by nearest texel."""
     return tabulate_function(lambda x, y, z: solid.evaluate(np.stack([x, y, z], axis=-1).reshape(-1, 3)), size)
 
 
-def tabulate_function(candela, size=128):
+def tabulate_function(candela, size=TABLE):
     """``tabulate`` for a candela function of local directions (x, y, z) (numpy)."""
     m = 2 * size
     c = (np.arange(m) + 0.5) / m * 2.0 - 1.0
@@ -225,28 +238,33 @@ def alias_tables(pmf):
     rows at once: (threshold, alias) per slot; a sample takes slot k = ⌊uN⌋ and keeps k where
     the fraction uN − k is below its threshold, else its alias."""
     n_rows, n = pmf.shape
-    q = pmf * (n / pmf.sum(axis=1, keepdims=True))
-    threshold = np.ones((n_rows, n))
-    alias = np.tile(np.arange(n), (n_rows, 1))
-    small = q < 1.0
-    order = np.argsort(~small, axis=1, kind="stable")          # each row's small entries first
+    q = (pmf * (n / pmf.sum(axis=1, keepdims=True))).ravel()
+    threshold = np.ones(n_rows * n)
+    alias = np.tile(np.arange(n), n_rows)
+    small = q.reshape(n_rows, n) < 1.0
+    base = (np.arange(n_rows) * n)[:, None]
+    order = (np.argsort(~small, axis=1, kind="stable") + base).ravel()   # each row's small entries first
     n_small = small.sum(axis=1)
-    next_small, next_large = np.zeros(n_rows, dtype=np.int64), n_small.copy()
+    rows = np.arange(n_rows)
+    next_small, next_large = rows * n, rows * n + n_small              # (flat positions in order)
+    end_small, end = next_large.copy(), rows * n + n
     carried = np.full(n_rows, -1)            # a large entry that fell below 1, placed next
     for _ in range(n):
-        live = np.nonzero(((carried >= 0) | (next_small < n_small)) & (next_large < n))[0]
+        live = np.nonzero(((carried >= 0) | (next_small < end_small)) & (next_large < end))[0]
         if not len(live):
             break
-        from_list = carried[live] < 0
-        s = np.where(from_list, order[live, np.minimum(next_small[live], n - 1)], carried[live])
+        c = carried[live]
+        from_list = c < 0
+        s = np.where(from_list, order[np.minimum(next_small[live], end[live] - 1)], c)
         next_small[live] += from_list
-        g = order[live, next_large[live]]
-        threshold[live, s], alias[live, s] = q[live, s], g
-        q[live, g] -= 1.0 - q[live, s]
-        fell = q[live, g] < 1.0
+        g = order[next_large[live]]
+        qs = q[s]
+        threshold[s], alias[s] = qs, g - base[live, 0]
+        q[g] -= 1.0 - qs
+        fell = q[g] < 1.0
         carried[live] = np.where(fell, g, -1)
         next_large[live] += fell
-    return threshold, alias
+    return threshold.reshape(n_rows, n), alias.reshape(n_rows, n)
 
 
 def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET, leading=NEAR):
@@ -266,9 +284,11 @@ def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET, lead
 
     def tables(k):
         near, alpha, best, masses, pmf = distributions(weights[blocks[k]], near=leading)
-        parts[k] = (near, alpha, best, pmf) + alias_tables(masses)
+        parts[k] = (near, alpha, best, pmf.astype(np.float32)) + alias_tables(masses)
     _in_parallel(tables, range(WORKERS))
     near, alpha, best, pmf, threshold, alias = (np.concatenate(x) for x in zip(*parts))
+    pmf, threshold = pmf.astype(np.float32), threshold.astype(np.float32)
+    near, best, alias = near.astype(np.uint32), best.astype(np.uint32), alias.astype(np.uint32)
     return {"lo": lo, "size": size, "dims": dims, "count": n, "best": best, "pmf": pmf,
             "threshold": threshold, "alias": alias, "near": near, "alpha": alpha}
 
@@ -290,7 +310,8 @@ class LightGrid:
     each given ``weight(index)``, the exact selection weight at the receiver."""
 
     def __init__(self, arrays):
-        self.numpy = arrays
+        # (host copies of what the tests read back; the alias tables live on the device only)
+        self.numpy = {k: v for k, v in arrays.items() if k not in ("threshold", "alias", "best")}
         self.count = int(arrays["count"])
         self.top, self.near_count = int(arrays["best"].shape[1]), int(arrays["near"].shape[1])
         vec = lambda x: mi.Vector3f(*[mi.Float(float(c)) for c in x])        # noqa: E731
