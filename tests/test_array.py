@@ -138,11 +138,15 @@ def independent_probabilities(s, p, n):
     if em.selection == "exact":
         return w / w.sum()
     if em.selection == "grid":
-        # α of the cell's leading luminaires by their exact shares, 1 − α by the cached pmf
+        # α = the larger of (1 − 10⁻³) × the leaders' exact weight against the cell's cached
+        # weight of the others and their cached share, split by their exact weights; 1 − α by
+        # the cached pmf
         from emitters.sampling.lightgrid import row_numpy
         grid = em.grid.numpy
         row = int(row_numpy(grid, p[None], n[None])[0])
-        near, alpha = grid["near"][row], float(grid["alpha"][row])
+        near = grid["near"][row]
+        alpha = max((1.0 - 1e-3) * w[near].sum() / (w[near].sum() + float(grid["others"][row])),
+                    float(grid["alpha"][row]))
         probs = (1.0 - alpha) * grid["pmf"][row].astype(np.float64)
         probs[near] += alpha * w[near] / w[near].sum()
         return probs
@@ -257,13 +261,7 @@ def test_several_files_are_read_from_one_stacked_texture_as_from_their_own():
         np.testing.assert_allclose(stacked, own, rtol=1e-4, atol=1e-5 * own.max())
 
 
-@pytest.mark.parametrize("selection,spp", [("grid", 256), ("tree", 64)])
-def test_prb_gradient_with_respect_to_a_member_position_equals_finite_differences(selection, spp):
-    """Mitsuba's prb through the array's selection: d(mean floor radiance)/d(x of the
-    wall-washer member) within 2 % of central differences at the same seeds (measured: the tree
-    0.01 %, the grid 0.3 %). The grid's cached tables are rebuilt for each side of the
-    difference, which decorrelates the two renders more than the tree's continuous weights do:
-    at 64 spp its difference is 12 % off the gradient (which equals the tree's), hence 256."""
+def _member_scene(selection, spp):
     arr = {"type": "photometric_array", "selection": selection}
     for i, (x, f) in enumerate([(-0.8, TROFFER), (0.3, WALL), (1.0, TROFFER)]):
         arr[f"m{i}"] = {"type": "photometric_point", "filename": f,
@@ -274,20 +272,34 @@ def test_prb_gradient_with_respect_to_a_member_position_equals_finite_difference
                                  "film": {"type": "hdrfilm", "width": 32, "height": 32, "rfilter": {"type": "box"}},
                                  "sampler": {"type": "independent", "sample_count": spp}},
                       "floor": {"type": "rectangle", "to_world": T().scale(2), "bsdf": {"type": "diffuse"}}, "lamps": arr})
-    params = mi.traverse(s)
+    return s, mi.traverse(s)
 
-    def pose(x):
-        return mi.Transform4f().translate(mi.Vector3f(x, 0.2, 1.6)).rotate(mi.Vector3f(1, 0, 0), 180.0) \
-            .rotate(mi.Vector3f(0, 1, 0), 10.0)
+
+def _member_pose(x):
+    return mi.Transform4f().translate(mi.Vector3f(x, 0.2, 1.6)).rotate(mi.Vector3f(1, 0, 0), 180.0) \
+        .rotate(mi.Vector3f(0, 1, 0), 10.0)
+
+
+@pytest.mark.parametrize("selection,spp", [("grid", 256), ("tree", 64)])
+def test_prb_gradient_with_respect_to_a_member_position_equals_finite_differences(selection, spp):
+    """Mitsuba's prb through the array's selection: d(mean floor radiance)/d(x of the
+    wall-washer member) within 2 % of central differences (measured: the tree 0.01 %, the
+    grid 0.5 %). The differences are the tree's at the same seeds: its weights move
+    continuously with the member, so both sides sample alike. The grid's choice between its
+    leaders and its cached table moves with the member too, and a few samples that change side
+    make its own difference noisier than the gradient (5 % at 1024 spp); the mean image, and so
+    the derivative, does not depend on the selection."""
+    s, params = _member_scene("tree", 64)
 
     def mean(x):
-        params["lamps.m1.to_world"] = pose(mi.Float(x))
+        params["lamps.m1.to_world"] = _member_pose(mi.Float(x))
         params.update()
         return float(np.array(mi.render(s, params, seed=1, seed_grad=2)).mean())
     fd = (mean(0.31) - mean(0.29)) / 0.02
+    s, params = _member_scene(selection, spp)
     x = mi.Float(0.3)
     dr.enable_grad(x)
-    params["lamps.m1.to_world"] = pose(x)
+    params["lamps.m1.to_world"] = _member_pose(x)
     params.update()
     dr.backward(dr.mean(mi.render(s, params, seed=1, seed_grad=2), axis=None))
     assert abs(fd) > 0.1

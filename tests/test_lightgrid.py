@@ -63,9 +63,10 @@ def test_cell_weights_equal_a_float64_computation_and_keep_every_luminaire():
             near = grid["near"][row]
             # the leaders are the largest weights (compared by weight: equal ones may go either way)
             np.testing.assert_allclose(np.sort(w[near]), np.sort(w)[-lightgrid.NEAR:], rtol=1e-4)
-            assert grid["alpha"][row] == pytest.approx(share[near].sum(), rel=1e-5)
             rest = np.setdiff1d(np.arange(9), near)
+            assert grid["others"][row] == pytest.approx(w[rest].sum(), rel=1e-4)
             alpha = share[near].sum()
+            assert grid["alpha"][row] == pytest.approx(alpha, rel=1e-5)
             q = grid["pmf"][row]
             uniform = (1.0 - share[rest].sum() / (1.0 - alpha)) / 9       # what the table does not name
             np.testing.assert_allclose(q[rest], share[rest] / (1.0 - alpha) + uniform, rtol=1e-5)

@@ -16,14 +16,17 @@ at least ``d_floor``; θ the angle between the bucket's axis and the direction t
 ε the tree's receiver-cosine floor; the seventh bucket, for receivers without a normal, drops
 the cosine). Its share s_i = (1 − MIX) w_i / Σw. Then per row (cell × bucket):
 
-- the ``leading`` largest shares (S, their sum α) are chosen among, with probability α, in
-  proportion to their exact weights at the receiver (``weight``, given by the emitter);
+- the ``leading`` largest (S) are chosen among, with probability α, in proportion to their
+  exact weights at the receiver (``weight``, given by the emitter), α the larger of
+  (1 − MIX) Σ_S w / (Σ_S w + W_rest), their exact weight against the cached weight W_rest of
+  all the others (a cached maximum, so it errs low; it takes a luminaire's hot spot, where the
+  leader's weight at the receiver dwarfs the cell's), and (1 − MIX) s_S, their cached share;
 - the rest, with probability 1 − α, from a cached pmf q: the next largest shares up to ``TOP``
   named in a Walker alias table (Vose's construction), and whatever share is left (MIX, at
   least) picked uniformly among all N;
 
 so p(i) = α [i ∈ S] w_i / Σ_S w + (1 − α) q(i), exact, and what ``pdf`` returns (MIS and light
-tracing stay unbiased; every luminaire keeps at least MIX / N · (1 − α)). A sample costs a cell
+tracing stay unbiased; every luminaire keeps at least MIX² / N). A sample costs a cell
 index, ``leading`` exact weights and four gathers. ``leading`` = 0 is the cached pmf alone.
 
 A receiver's bucket is its normal's dominant axis and sign (±x, ±y, ±z). Receivers outside the
@@ -214,9 +217,9 @@ def cell_weights(lo, size, dims, positions, rows, luminance, candela, d_floor):
 
 def distributions(weights, top=TOP, near=NEAR):
     """From weights (R, N), per row: the ``near`` heaviest luminaires (chosen among by exact
-    weight at the receiver) and their cached share α = (1 − MIX) Σ w / Σ_all w; the next
-    heaviest up to ``top``, named in the alias table with the rest's share ρ (picked uniformly
-    among all N): the table's masses and its dense pmf q (R, N), each normalised over 1 − α."""
+    weight at the receiver) and the summed weight of all the others; the next heaviest up to
+    ``top``, named in the alias table with what share is left (picked uniformly among all N):
+    the table's masses and its dense pmf q (R, N), normalised without the leaders' share."""
     n_rows, n = weights.shape
     k_top, k = min(top, n), min(near, n)
     best = np.argpartition(-weights, k_top - 1, axis=1)[:, :k_top] if k_top < n else np.tile(np.arange(n), (n_rows, 1))
@@ -230,7 +233,8 @@ def distributions(weights, top=TOP, near=NEAR):
     rest = np.maximum(1.0 - named_share.sum(axis=1), 0.0)
     pmf = np.repeat(rest[:, None] / n, n, axis=1)
     np.put_along_axis(pmf, named, np.take_along_axis(pmf, named, axis=1) + named_share, axis=1)
-    return best[:, :k], alpha, named, np.concatenate([named_share, rest[:, None]], axis=1), pmf
+    others = np.maximum(total[:, 0] - picked[:, :k].sum(axis=1), 0.0)
+    return best[:, :k], (alpha, others), named, np.concatenate([named_share, rest[:, None]], axis=1), pmf
 
 
 def alias_tables(pmf):
@@ -283,14 +287,17 @@ def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET, lead
     blocks = np.array_split(np.arange(len(weights)), WORKERS)
 
     def tables(k):
-        near, alpha, best, masses, pmf = distributions(weights[blocks[k]], near=leading)
-        parts[k] = (near, alpha, best, pmf.astype(np.float32)) + alias_tables(masses)
+        near, others, best, masses, pmf = distributions(weights[blocks[k]], near=leading)
+        parts[k] = (near, others, best, pmf.astype(np.float32)) + alias_tables(masses)
     _in_parallel(tables, range(WORKERS))
-    near, alpha, best, pmf, threshold, alias = (np.concatenate(x) for x in zip(*parts))
+    near, shares, best, pmf, threshold, alias = zip(*parts)
+    alpha, others = np.concatenate([s[0] for s in shares]), np.concatenate([s[1] for s in shares])
+    near, best, pmf, threshold, alias = (np.concatenate(x) for x in (near, best, pmf, threshold, alias))
     pmf, threshold = pmf.astype(np.float32), threshold.astype(np.float32)
     near, best, alias = near.astype(np.uint32), best.astype(np.uint32), alias.astype(np.uint32)
     return {"lo": lo, "size": size, "dims": dims, "count": n, "best": best, "pmf": pmf,
-            "threshold": threshold, "alias": alias, "near": near, "alpha": alpha}
+            "threshold": threshold, "alias": alias, "near": near, "alpha": alpha.astype(np.float32),
+            "others": others.astype(np.float32)}
 
 
 def row_numpy(grid, p, n):
@@ -322,6 +329,7 @@ class LightGrid:
         self.best = mi.UInt32(arrays["best"].astype(np.uint32).ravel())
         self.near = mi.UInt32(arrays["near"].astype(np.uint32).ravel())
         self.alpha = mi.Float(arrays["alpha"].astype(np.float32))
+        self.others = mi.Float(arrays["others"].astype(np.float32))
         self.pmf = mi.Float(arrays["pmf"].astype(np.float32).ravel())
         # (a moved luminaire rebuilds the grid: opaque, so that compiles nothing)
         dr.make_opaque(self.lo, self.inv_size, self.dims)
@@ -358,57 +366,62 @@ class LightGrid:
         index = anyone
         return index, dr.select(named, v, _unit(y - mi.Float(anyone)))
 
-    def _exact(self, row, weight, u, target, active):
-        """Among the row's leading luminaires, one ∝ its exact weight (uniformly where all are
-        0), with u rescaled; and for ``target`` its share of that choice."""
-        total, chosen, w_chosen, w_target = mi.Float(0.0), mi.UInt32(0), mi.Float(0.0), mi.Float(0.0)
-        member = mi.Bool(False)
+    def _leaders(self, row, weight, active):
+        """The row's leading luminaires, their exact weights at the receiver, and α: their
+        share, the larger of their exact weight against the cached weight of all the others and
+        their cached share of the row (at most 1 − MIX; 0 where they give nothing here)."""
         k = self.near_count
-        fallback = dr.gather(mi.UInt32, self.near, row * k + mi.UInt32(dr.minimum(u * k, k - 1)), active)
-        for j in range(k):
-            candidate = dr.gather(mi.UInt32, self.near, row * k + j, active)
-            w = weight(candidate)
-            total += w
-            p = dr.select(total > 0, w / dr.maximum(total, 1e-38), 0.0)
-            take = (w > 0) & (u < p)
-            u = _unit(dr.select(take, u / dr.maximum(p, 1e-38), (u - p) / dr.maximum(1.0 - p, 1e-38)))
-            chosen, w_chosen = dr.select(take, candidate, chosen), dr.select(take, w, w_chosen)
-            hit = candidate == target
-            member |= hit
-            w_target = dr.select(hit, w, w_target)
-        positive = total > 0
-        share = dr.select(positive, w_target / dr.maximum(total, 1e-38), dr.select(member, 1.0 / k, 0.0))
-        chosen_share = dr.select(positive, w_chosen / dr.maximum(total, 1e-38), 1.0 / k)
-        return dr.select(positive, chosen, fallback), chosen_share, share, u
+        leaders = [dr.gather(mi.UInt32, self.near, row * k + j, active) for j in range(k)]
+        w = [weight(i) for i in leaders]
+        total = sum(w[1:], w[0])
+        others = dr.gather(mi.Float, self.others, row, active)
+        alpha = dr.maximum((1.0 - MIX) * total / dr.maximum(total + others, 1e-38),
+                           dr.gather(mi.Float, self.alpha, row, active))
+        return leaders, w, total, dr.select(total > 0, alpha, 0.0)
+
+    @staticmethod
+    def _share(leaders, w, total, index):
+        """The share of ``index`` among the leaders (0 if it is not one)."""
+        share = mi.Float(0.0)
+        for i, wi in zip(leaders, w):
+            share = dr.select(i == index, wi, share)
+        return share / dr.maximum(total, 1e-38)
 
     def sample(self, p, n, u, weight, active=True):
         """A luminaire for receivers p (normals n) and uniforms u: (index, probability, u
-        rescaled: a fresh uniform). With the row's probability α, one of its leading
-        luminaires by exact weight; else one from the cached distribution q:
+        rescaled: a fresh uniform). With probability α(p), one of the row's leading luminaires
+        by exact weight; else one from the cached distribution q:
         p(i) = α [i leading] w_i / Σ w + (1 − α) q(i)."""
         row = self.row(p, n)
         u = mi.Float(u)
         if not self.near_count:
             index, v = self._cached(row, u, active)
             return index, dr.gather(mi.Float, self.pmf, row * self.count + index, active), v
-        alpha = dr.gather(mi.Float, self.alpha, row, active)
+        leaders, w, total, alpha = self._leaders(row, weight, active)
         exact = u < alpha
-        u_exact = _unit(u / dr.maximum(alpha, 1e-38))
         cached, v = self._cached(row, _unit((u - alpha) / dr.maximum(1.0 - alpha, 1e-38)), active)
-        chosen, chosen_share, cached_share, u_exact = self._exact(row, weight, u_exact, cached, active)
+        # the exact choice: the leader whose slice of [0, Σ w) holds u Σ w / α
+        x = u / dr.maximum(alpha, 1e-38) * total
+        chosen, start, width = leaders[-1], total - w[-1], w[-1]
+        below, taken = mi.Float(0.0), mi.Bool(False)
+        for i, wi in zip(leaders[:-1], w[:-1]):
+            pick = ~taken & (x < below + wi)
+            chosen, start, width = dr.select(pick, i, chosen), dr.select(pick, below, start), dr.select(pick, wi, width)
+            taken |= pick
+            below += wi
+        v_exact = _unit((x - start) / dr.maximum(width, 1e-38))
         index = dr.select(exact, chosen, cached)
-        share = dr.select(exact, chosen_share, cached_share)
         q = dr.gather(mi.Float, self.pmf, row * self.count + index, active)
-        return index, dr.fma(alpha, share, (1.0 - alpha) * q), dr.select(exact, u_exact, v)
+        prob = dr.fma(alpha, self._share(leaders, w, total, index), (1.0 - alpha) * q)
+        return index, prob, dr.select(exact, v_exact, v)
 
     def pdf(self, p, n, index, weight, active=True):
         row = self.row(p, n)
-        if not self.near_count:
-            return dr.gather(mi.Float, self.pmf, row * self.count + index, active)
-        alpha = dr.gather(mi.Float, self.alpha, row, active)
-        _, _, share, _ = self._exact(row, weight, mi.Float(0.5), index, active)
         q = dr.gather(mi.Float, self.pmf, row * self.count + index, active)
-        return dr.fma(alpha, share, (1.0 - alpha) * q)
+        if not self.near_count:
+            return q
+        leaders, w, total, alpha = self._leaders(row, weight, active)
+        return dr.fma(alpha, self._share(leaders, w, total, index), (1.0 - alpha) * q)
 
 
 class CandelaTables:
