@@ -360,11 +360,11 @@ class LightGrid:
         v = _unit(dr.select(keep, f / dr.maximum(t, 1e-38), (f - t) / dr.maximum(1.0 - t, 1e-38)))
         named = entry < self.top
         y = v * self.count
-        anyone = mi.UInt32(dr.minimum(y, self.count - 1))
+        uniform = mi.UInt32(dr.minimum(y, self.count - 1))
+        index = uniform
         if self.top:
-            anyone = dr.select(named, dr.gather(mi.UInt32, self.best, row * self.top + entry, active & named), anyone)
-        index = anyone
-        return index, dr.select(named, v, _unit(y - mi.Float(anyone)))
+            index = dr.select(named, dr.gather(mi.UInt32, self.best, row * self.top + entry, active & named), uniform)
+        return index, dr.select(named, v, _unit(y - mi.Float(uniform)))
 
     def _leaders(self, row, weight, active):
         """The row's leading luminaires, their exact weights at the receiver, and α: their
