@@ -235,6 +235,7 @@ def test_an_array_loads_from_xml(tmp_path):
     ({"x": {"type": "point"}}, "must be a photometric_point emitter"),
     ({"selection": "best"}, "must be one of"),
     ({"cluster": 0}, "parameter 'cluster' must be an integer in 1..64"),
+    ({"leading": 17}, "parameter 'leading' must be an integer in 0..16, got 17"),
 ])
 def test_construction_errors_name_the_plugin_and_the_parameter(extra, message):
     lamps = {} if not extra or "x" in extra else {"a": {"type": "photometric_point", "filename": WALL}}

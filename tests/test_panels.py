@@ -314,6 +314,7 @@ def test_a_mesh_that_is_not_panels_is_refused_with_the_reason(tmp_path):
 @pytest.mark.parametrize("extra,message", [
     ({"selection": "best"}, "parameter 'selection' must be one of"),
     ({"cluster": 0}, "parameter 'cluster' must be an integer in 1..64"),
+    ({"leading": -1}, "parameter 'leading' must be an integer in 0..16, got -1"),
     ({"dimming": "1 2"}, "parameter 'dimming' must be 6 numbers \\(one per panel\\), got 2"),
     ({"dimming": "1 2 3 4 5 -1"}, "parameter 'dimming' must not be negative \\(panel 5: -1\\)"),
     ({"dimming": "1 2 x"}, "parameter 'dimming' must be numbers"),
