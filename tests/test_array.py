@@ -141,9 +141,12 @@ def independent_probabilities(s, p, n):
         # α = the larger of (1 − 10⁻³) × the leaders' exact weight against the cell's cached
         # weight of the others and their cached share, split by their exact weights; 1 − α by
         # the cached pmf
-        from emitters.sampling.lightgrid import row_numpy
+        from emitters.sampling.lightgrid import BUCKETS
         grid = em.grid.numpy
-        row = int(row_numpy(grid, p[None], n[None])[0])
+        # the row: the cell holding p (x fastest), then the bucket of n's dominant axis and sign
+        ix, iy, iz = np.clip(np.floor((p - grid["lo"]) / grid["size"]), 0, grid["dims"] - 1).astype(int)
+        axis = int(np.argmax(np.abs(n)))
+        row = ((iz * grid["dims"][1] + iy) * grid["dims"][0] + ix) * BUCKETS + 2 * axis + int(n[axis] < 0)
         near = grid["near"][row]
         alpha = max((1.0 - 1e-3) * w[near].sum() / (w[near].sum() + float(grid["others"][row])),
                     float(grid["alpha"][row]))

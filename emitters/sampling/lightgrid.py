@@ -88,7 +88,7 @@ def region(positions, axes):
 
 
 def layout(lo, hi, n_members, budget=BUDGET):
-    """Cells of the box: (lo, cell size per axis, cells per axis), cubic where the box allows,
+    """Cells of the box: (cell size per axis, cells per axis), cubic where the box allows,
     budget / (N · BUCKETS) of them (half that beyond 64 luminaires, whose build would otherwise
     take a first render's time: 0.17 s for 256; at most ``MAX_CELLS``)."""
     if n_members > 64:                # (the build's time goes with the entries: a first render's share)
@@ -99,7 +99,7 @@ def layout(lo, hi, n_members, budget=BUDGET):
     while True:
         dims = np.clip(np.ceil(extent / size), 1, 1024).astype(np.int64)
         if np.prod(dims) <= cells:
-            return lo, extent / dims, dims
+            return extent / dims, dims
         size *= 1.05
 
 
@@ -127,10 +127,10 @@ TABLE = 128                                  # the tabulated solids' octahedral 
 ISOTROPIC = np.ones((TABLE, TABLE), dtype=np.float32)
 
 
-def candela_table(solid, size=TABLE):
+def candela_table(solid):
     """``tabulate``d once per solid and process."""
     if id(solid) not in _TABLES:
-        _TABLES[id(solid)] = (solid, tabulate(solid, size))
+        _TABLES[id(solid)] = (solid, tabulate(solid))
     return _TABLES[id(solid)][1]
 
 
@@ -217,7 +217,7 @@ def cell_weights(lo, size, dims, positions, rows, luminance, candela, d_floor):
 
 def distributions(weights, top=TOP, near=NEAR):
     """From weights (R, N), per row: the ``near`` heaviest luminaires (chosen among by exact
-    weight at the receiver) and the summed weight of all the others; the next heaviest up to
+    weight at the receiver), their cached share and the summed weight of all the others; the next heaviest up to
     ``top``, named in the alias table with what share is left (picked uniformly among all N):
     the table's masses and its dense pmf q (R, N), normalised without the leaders' share."""
     n_rows, n = weights.shape
@@ -234,7 +234,7 @@ def distributions(weights, top=TOP, near=NEAR):
     pmf = np.repeat(rest[:, None] / n, n, axis=1)
     np.put_along_axis(pmf, named, np.take_along_axis(pmf, named, axis=1) + named_share, axis=1)
     others = np.maximum(total[:, 0] - picked[:, :k].sum(axis=1), 0.0)
-    return best[:, :k], (alpha, others), named, np.concatenate([named_share, rest[:, None]], axis=1), pmf
+    return best[:, :k], alpha, others, named, np.concatenate([named_share, rest[:, None]], axis=1), pmf
 
 
 def alias_tables(pmf):
@@ -280,36 +280,20 @@ def build(positions, rows, luminance, candela, d_floor=None, budget=BUDGET, lead
     n = len(positions)
     d_floor = np.zeros(n) if d_floor is None else np.asarray(d_floor, dtype=np.float64)
     lo, hi = region(positions, rows[:, 2, :])
-    lo, size, dims = layout(lo, hi, n, budget)
+    size, dims = layout(lo, hi, n, budget)
     weights = cell_weights(lo, size, dims, positions, rows, np.asarray(luminance, dtype=np.float64), candela,
                            d_floor)
     parts = [None] * WORKERS
     blocks = np.array_split(np.arange(len(weights)), WORKERS)
 
     def tables(k):
-        near, others, best, masses, pmf = distributions(weights[blocks[k]], near=leading)
-        parts[k] = (near, others, best, pmf.astype(np.float32)) + alias_tables(masses)
+        near, alpha, others, best, masses, pmf = distributions(weights[blocks[k]], near=leading)
+        parts[k] = (near, alpha, others, best, pmf) + alias_tables(masses)
     _in_parallel(tables, range(WORKERS))
-    near, shares, best, pmf, threshold, alias = zip(*parts)
-    alpha, others = np.concatenate([s[0] for s in shares]), np.concatenate([s[1] for s in shares])
-    near, best, pmf, threshold, alias = (np.concatenate(x) for x in (near, best, pmf, threshold, alias))
-    pmf, threshold = pmf.astype(np.float32), threshold.astype(np.float32)
-    near, best, alias = near.astype(np.uint32), best.astype(np.uint32), alias.astype(np.uint32)
-    return {"lo": lo, "size": size, "dims": dims, "count": n, "best": best, "pmf": pmf,
-            "threshold": threshold, "alias": alias, "near": near, "alpha": alpha.astype(np.float32),
-            "others": others.astype(np.float32)}
-
-
-def row_numpy(grid, p, n):
-    """The table row (cell × BUCKETS + bucket) of receivers p (M, 3) with normals n (zero: none)."""
-    cell = np.clip(np.floor((p - grid["lo"]) / grid["size"]), 0, grid["dims"] - 1).astype(np.int64)
-    nx, ny, _ = grid["dims"]
-    index = (cell[:, 2] * ny + cell[:, 1]) * nx + cell[:, 0]
-    a = np.abs(n)
-    axis = np.where((a[:, 0] >= a[:, 1]) & (a[:, 0] >= a[:, 2]), 0, np.where(a[:, 1] >= a[:, 2], 1, 2))
-    negative = np.take_along_axis(n, axis[:, None], axis=1)[:, 0] < 0
-    bucket = np.where(np.einsum("mk,mk->m", n, n) > 0, 2 * axis + negative, BUCKETS - 1)
-    return index * BUCKETS + bucket
+    names = ("near", "alpha", "others", "best", "pmf", "threshold", "alias")
+    types = (np.uint32, np.float32, np.float32, np.uint32, np.float32, np.float32, np.uint32)
+    out = {key: np.concatenate(part).astype(kind) for key, kind, part in zip(names, types, zip(*parts))}
+    return dict(out, lo=lo, size=size, dims=dims, count=n)
 
 
 class LightGrid:
