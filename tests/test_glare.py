@@ -492,6 +492,9 @@ def test_a_designs_glare_counts_the_luminaires_it_does_not_vary(tmp_path, room):
         background = problem._backgrounds(dimming)[0][0]
         total = sum(r["share"] * (dimming[int(r["id"][3:])] ** 2 if r["id"].startswith("lum") else 1.0)
                     for r in rows if r["seen"])
+        panel = next(r["share"] for r in rows if r["id"] == "panel")
+        # the panel's term moves the UGR far more than the tolerance: a design that left it out fails
+        assert 8 * math.log10(total / (total - panel)) > 1e-2
         assert problem.glare_values(dimming)[0] == pytest.approx(8 * math.log10(0.25 * total / background), abs=1e-6)
 
 
