@@ -222,7 +222,8 @@ class Luminaire:
 
     @property
     def solid(self):
-        self._wait()
+        if self._solid is None:           # (read at every trace of every luminaire: no lock once built)
+            self._wait()
         return self._solid
 
     @property

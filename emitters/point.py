@@ -89,6 +89,7 @@ class PhotometricPoint(SharedLuminaire):
             self.near_distance = number(props, PLUGIN, "near_field_ratio", 5.0, float, 0.0) * self.surface.size
         self.to_world = (getattr(mi, "AffineTransform4f", None) or mi.Transform4f)(self.world_transform())
         self._update_frame()
+        self._make_constants()
 
     def _update_frame(self):
         """Position and world → luminaire rows from ``to_world``, once per change (not per
@@ -96,6 +97,15 @@ class PhotometricPoint(SharedLuminaire):
         dr.make_opaque(self.to_world)
         self.position, self.rows = frame_of(self.to_world)
         dr.make_opaque(self.position, *self.rows)
+        self.pose_grad = dr.grad_enabled(self.position, *self.rows)
+        self._short_for = None
+        self.canonical = None
+        if self.luminaire is not None:
+            # The short light sample's one rotation (no derivative: it is not used with one): a
+            # receiver → light direction to the solid's canonical frame, light → receiver.
+            f, rows = self.luminaire.model.frame, [dr.detach(r) for r in self.rows]
+            self.canonical = mi.Frame3f(*[sum(rows[k] * -float(f[k][j]) for k in range(3)) for j in range(3)])
+            dr.make_opaque(self.canonical.s, self.canonical.t, self.canonical.n)
 
     def _local(self, w):
         """Luminaire-frame direction of a world direction (unit when w is)."""
@@ -172,6 +182,8 @@ class PhotometricPoint(SharedLuminaire):
     def sample_direction(self, it, sample, active=True):
         if self.in_array:
             return dr.zeros(mi.DirectionSample3f), mi.Spectrum(0.0)
+        if self._short_form():
+            return self._sample_short(it, active)
         p = self._position()
         d = mi.Vector3f(p - it.p)
         dist = dr.norm(d)
@@ -187,6 +199,48 @@ class PhotometricPoint(SharedLuminaire):
             near_ds = direction_sample(self, it, y, n, code, to_y / dr.maximum(r, 1e-30), r, 1.0, True)
             ds = dr.select(near, near_ds, ds)
         return ds, self.walk_eval(it, ds, active)
+
+    def _short_form(self):
+        """Whether ``sample_direction`` may take its short form: no near field, no derivative
+        with respect to the pose (whose receiver-cosine factor ``walk_eval`` adds; a pose's
+        gradients reach the emitter through ``parameters_changed``, which sets ``pose_grad``),
+        and the isotropic point or a solid with an octahedral table (asked once per luminaire:
+        a fit may still be running when the emitter is built)."""
+        if self.surface is not None or self.pose_grad:
+            return False
+        if self.luminaire is None:
+            return True
+        if self._short_for is not self.luminaire:
+            self._short_for, self._short_ok = self.luminaire, getattr(self.solid, "octahedral", None) is not None
+        return self._short_ok
+
+    def _sample_short(self, it, active):
+        """The light sample of ``sample_direction`` in the fewest traced operations. Dr.Jit
+        records every live emitter's code into every render (twice under Mitsuba's ``path``,
+        whose loop is recorded twice), so at 256 separate points each recorded operation costs
+        about half a millisecond a render: whole-vector operations, one rotation into the
+        solid's canonical frame (``canonical``), one spectrum multiplication, the record's
+        constants made once (``_make_constants``); the value of ``walk_eval`` to rounding."""
+        si, zero_n, zero_uv, one, true, pointer = self._constants
+        d = mi.Vector3f(self.position - it.p)                 # receiver → light
+        dist2 = dr.dot(d, d)
+        inv = dr.rsqrt(dr.maximum(dist2, 1e-30))             # at the light: no direction, no light
+        k = inv * inv * self.scale
+        if self.luminaire is not None:
+            k *= self.solid.canonical_lookup(self.canonical.to_local(d), inv)
+        k = dr.select(active & (dist2 > 0), k, 0.0)
+        if si is None:
+            si = surface_interaction(it.wavelengths)
+        value = self.intensity.eval(si, active) * (k if self.color_norm == 1.0 else k * self.color_norm)
+        ds = mi.DirectionSample3f(self.position, zero_n, zero_uv, it.time, one, true, d * inv, dist2 * inv, pointer)
+        return ds, value
+
+    def _make_constants(self):
+        """What every short-form record holds, made once (literals, nothing evaluated): the
+        interaction a constant colour is evaluated at (None in spectral variants, where the
+        wavelengths vary), zero normal and uv, pdf 1, delta true, the emitter pointer."""
+        si = None if mi.is_spectral else dr.zeros(mi.SurfaceInteraction3f)
+        self._constants = (si, mi.Normal3f(0.0), mi.Point2f(0.0), mi.Float(1.0), mi.Bool(True), mi.EmitterPtr(self))
 
     def _opening_point(self, sample, active):
         """A world point on the opening for uniforms ``sample``: (point, normal, its code)."""
@@ -315,7 +369,7 @@ class PhotometricPoint(SharedLuminaire):
         checked_emission(self, PLUGIN, keys, "intensity")
         self.reload_file(PLUGIN, keys)
         self.color_norm = color_norm(self)
-        if not keys or "to_world" in keys:
+        if not keys or "to_world" in keys or "filename" in keys:
             self._update_frame()
             if self.luminaire is not None and dr.grad_enabled(self.to_world.matrix):
                 prepare_pose_gradients([self.solid])

@@ -707,6 +707,33 @@ class BakedSolid:
         lo, hi = self.cos_range
         return dr.select(_in_cos_range(dr, u, lo, hi), value, 0.0)
 
+    def canonical_lookup(self, u, inv_norm):
+        """Candela toward the canonical-frame direction ``u`` (any length but zero; 1/|u| given
+        as ``inv_norm``), without a derivative, in the fewest traced operations: Dr.Jit records a
+        point's code once per luminaire and render, so a scene of N separate points pays for
+        each operation here N times a render. The arithmetic of ``_evaluate_octahedral_drjit``
+        on whole 2-vectors. Only for a solid with an octahedral table (``self.octahedral``)."""
+        import drjit as dr
+        entry = self._device.get(type(u))
+        if entry is None:
+            Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(u)
+            key = ("octahedral", Float)
+            if key not in self._device:
+                self._device[key] = _octahedral_texture(self.octahedral, Texture2f, TensorXf)
+            entry = self._device[type(u)] = (Array2f, self._device[key])
+        Array2f, texture = entry
+        p = Array2f(u.x, u.y) * dr.rcp(dr.abs(u.x) + dr.abs(u.y) + dr.abs(u.z))
+        lo, hi = self.cos_range
+        if lo < -1e-6:          # light above the horizon: the lower half of the map is folded
+            q = dr.abs(p)
+            p = dr.select(u.z < 0, dr.copysign(1.0 - Array2f(q.y, q.x), p), p)
+        value = texture.eval(dr.fma(p, 0.5, 0.5))[0]
+        if lo <= -1.0 and hi >= 1.0:
+            return value
+        cz = u.z * inv_norm      # (cos γ outside [lo, hi] is dark; the fold matters only inside)
+        inside = cz >= lo - 1e-6 if hi >= 1.0 else (cz >= lo - 1e-6) & (cz <= hi + 1e-6)
+        return dr.select(inside, value, 0.0)
+
     def _gradient_textures(self, Texture2f, TensorXf):
         key = ("gradient", Texture2f)
         if key not in self._device:

@@ -205,3 +205,54 @@ def test_emitters_are_freed_with_their_scene():
         del scene
     gc.collect()
     assert [r() is None for r in refs] == [True, True, True]
+
+
+@pytest.mark.parametrize("variant", ["llvm_ad_rgb", "llvm_ad_spectral"])
+@pytest.mark.parametrize("name", ["wallwasher.ies", "spot.ies", "isotropic"])
+def test_short_light_sample_is_the_general_one_and_the_float64_value(variant, name):
+    """sample_direction's short form (what Mitsuba's integrators trace for a point without near
+    field or pose gradients) gives walk_eval's value (the general form) to float32 rounding, the
+    float64 I(ω)/d² with the geometry of a float64 computation, and nothing at the light itself."""
+    mi.set_variant(variant)
+    emitters.register()
+    import drjit as dr
+    T = mi.ScalarTransform4f
+    to_world = T().translate([0.3, -0.2, 2.0]) @ T().rotate([0, 0, 1], 37) @ T().rotate([0.6, 0.8, 0], 160)
+    light = {"type": "photometric_point", "to_world": to_world, "scale": 1.7}
+    if name != "isotropic":
+        light["filename"] = os.path.join(SCENES, "luminaires", name)
+    em = mi.load_dict(light)
+    tinted = mi.load_dict(dict(light, intensity={"type": "rgb", "value": [0.9, 0.6, 0.3]}))
+    assert em._short_form() and tinted._short_form()
+    rng = np.random.default_rng(5)
+    gamma, c, r = rng.uniform(0, 2.0, 4000), rng.uniform(0, 2 * np.pi, 4000), rng.uniform(0.2, 6.0, 4000)
+    toward = np.stack([np.sin(gamma) * np.cos(c), np.sin(gamma) * np.sin(c), np.cos(gamma)], 1)   # γ up to 115°
+    m = np.array(to_world.matrix, dtype=np.float64)
+    p = np.concatenate([[m[:3, 3]], m[:3, 3] + r[:, None] * toward @ m[:3, :3].T])
+    it = dr.zeros(mi.SurfaceInteraction3f, len(p))
+    it.p = mi.Point3f(*[mi.Float(c.astype(np.float32)) for c in p.T])
+    it.n = mi.Normal3f(0, 0, 1)
+    if mi.is_spectral:
+        it.wavelengths = mi.sample_rgb_spectrum(mi.Float(np.linspace(0.01, 0.99, len(p)).astype(np.float32)))[0]
+    for e in (em, tinted):
+        ds, w = e.sample_direction(it, mi.Point2f(0.5, 0.5), True)
+        general = np.array(e.walk_eval(it, ds))
+        np.testing.assert_allclose(np.array(w), general, rtol=2e-5, atol=2e-6 * general.max())
+    ds, w = em.sample_direction(it, mi.Point2f(0.5, 0.5), True)
+    w = np.array(w).T
+    v = m[:3, 3][None, :] - p.astype(np.float32).astype(np.float64)
+    dist = np.linalg.norm(v, axis=1)
+    assert np.all(w[0] == 0.0) and np.all(np.isfinite(np.array(ds.d)))
+    d, dist, w = v[1:] / dist[1:, None], dist[1:], w[1:]
+    np.testing.assert_allclose(np.array(ds.d).T[1:], d, atol=2e-6)
+    np.testing.assert_allclose(np.array(ds.dist)[1:], dist, rtol=2e-6)
+    local = -d @ m[:3, :3]
+    local /= np.linalg.norm(local, axis=1, keepdims=True)
+    candela = 1.0 if name == "isotropic" else em.solid.evaluate(local)
+    expected = 1.7 * candela / dist ** 2
+    lum = w.mean(axis=1) if mi.is_spectral else w @ LUMA
+    lit = np.asarray(candela) * np.ones(len(dist)) > 1e-3 * np.max(candela)
+    assert lit.sum() > 200 and np.all(lum[~lit] <= 2e-3 * np.max(candela) * 1.7 / dist[~lit] ** 2)
+    if not mi.is_spectral:
+        np.testing.assert_allclose(lum[lit], expected[lit], rtol=1e-4)
+    mi.set_variant("llvm_ad_rgb")
