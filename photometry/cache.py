@@ -21,7 +21,7 @@ import numpy as np
 
 from .errors import PhotometryWarning
 
-VERSION = 7
+VERSION = 8
 
 
 def directory():
@@ -57,6 +57,8 @@ def _arrays(solid):
         out["baked_table"] = solid.table
         if solid.octahedral is not None:
             out["baked_octahedral"] = solid.octahedral
+        if solid.meridian is not None:
+            out["baked_meridian"] = solid.meridian
     return out
 
 
@@ -72,9 +74,9 @@ def _solid(model, a):
     solid = Solid(model, domain, levels, method=str(a["method"]), fit_time=float(a["fit_time"]),
                   nodes=a["nodes"], node_values=a["node_values"])
     if "baked_resolution" in a:
-        octahedral = a["baked_octahedral"] if "baked_octahedral" in a else None
+        octahedral, meridian = (a[k] if k in a else None for k in ("baked_octahedral", "baked_meridian"))
         solid = BakedSolid(solid, tuple(int(x) for x in a["baked_resolution"]),
-                           tables=(a["baked_table"], octahedral))
+                           tables=(a["baked_table"], octahedral, meridian))
     return solid
 
 

@@ -587,7 +587,7 @@ class BakedSolid:
         self.fit_time = solid.fit_time
         self._device = {}
         if tables is not None:            # from the reconstruction cache: no bake
-            (self.table, self.octahedral), self.octahedral_grad = tables, None
+            (self.table, self.octahedral, self.meridian), self.octahedral_grad = tables, None
             dom = self.domain
             self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
             return
@@ -605,6 +605,7 @@ class BakedSolid:
         # Full-azimuth solids are also baked on an octahedral map, which Dr.Jit reads without
         # the two arctangents of (θ, φ) (measured: the lookup is most of a point light's cost).
         self.octahedral = self.octahedral_grad = None
+        self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
         if dom.full_azimuth:
             # Twice the nodes a side (as fine as the (θ, φ) table everywhere), and an odd count:
             # the map folds |x| and |y| (kinks along the C0-C180 and C90-C270 planes, where files
@@ -612,7 +613,20 @@ class BakedSolid:
             # blend across the fold left a dip of 0.5 % and a derivative 10-18 % off.
             m = 2 * self.n_theta + 1
             self.octahedral = _bake_values(solid, self._octahedral_directions(m)).reshape(m, m)
-            self.cos_range = (math.cos(dom.theta1), math.cos(dom.theta0))
+        # A rotationally symmetric solid is a function of γ alone: baked on one meridian, it is
+        # read with one coordinate (a third of the octahedral lookup's traced operations, and
+        # finer than its cells) wherever no pose gradient is prepared.
+        self.meridian = _bake_values(solid, self._meridian_directions()) if dom.rotational else None
+
+    def _meridian_directions(self):
+        """Canonical directions of the meridian's nodes: uniform in s = sin(γ/2) =
+        √((1 − cos γ)/2) (γ steps of 2/n at the nadir, 2.8/n at the horizon: a kink at the nadir is
+        resolved, and s needs one square root of cos γ), at least 8193 and a step in γ at the
+        horizon of at most a sixth of the (θ, φ) table's, θ clipped to the measured range."""
+        step = math.pi / (self.n_theta - 1)
+        n = max(8192, math.ceil(6.0 * 2.0 * math.sqrt(2.0) / step)) + 1
+        th = np.clip(2.0 * np.arcsin(np.linspace(0.0, 1.0, n)), self.domain.theta0, self.domain.theta1)
+        return sphere.unit(th, np.zeros(n))
 
     def _octahedral_directions(self, m):
         """Canonical directions of an m × m octahedral table's nodes, θ clipped to the measured range."""
@@ -639,11 +653,12 @@ class BakedSolid:
     @property
     def nbytes(self):
         grad = 0 if self.octahedral_grad is None else self.octahedral_grad.size
-        return 4 * (self.table.size + (0 if self.octahedral is None else self.octahedral.size) + grad)
+        return 4 * (self.table.size + sum(0 if t is None else t.size for t in (self.octahedral, self.meridian)) + grad)
 
     @property
     def device_nbytes(self):
-        return 4 * (self.table.size if self.octahedral is None else self.octahedral.size)
+        table = self.table.size if self.octahedral is None else self.octahedral.size
+        return 4 * (table + (0 if self.meridian is None else self.meridian.size))
 
     def stats(self):
         return self.solid.stats()
@@ -658,6 +673,8 @@ class BakedSolid:
     def evaluate(self, dirs):
         if _is_drjit(dirs):
             return self.evaluate_drjit(dirs)
+        if self.meridian is not None:
+            return self._evaluate_meridian(np.asarray(dirs, dtype=np.float64) @ self.frame)
         if self.octahedral is not None:
             return self._evaluate_octahedral(np.asarray(dirs, dtype=np.float64) @ self.frame)
         u = np.asarray(dirs, dtype=np.float64) @ self.frame
@@ -671,6 +688,40 @@ class BakedSolid:
         v = ((1 - fy) * ((1 - fx) * t[j0, i0] + fx * t[j0, i0 + 1])
              + fy * ((1 - fx) * t[j0 + 1, i0] + fx * t[j0 + 1, i0 + 1]))
         return np.where(self.domain.covered(u), v, 0.0)
+
+    def _evaluate_meridian(self, u):
+        """Linear lookup in sin(γ/2) on the meridian (numpy), the same arithmetic as the Dr.Jit texture."""
+        n = len(self.meridian)
+        w = u / np.linalg.norm(u, axis=-1, keepdims=True)
+        x = np.minimum(0.5 * np.linalg.norm(w - [0.0, 0.0, 1.0], axis=-1), 1.0) * (n - 1)
+        i0 = np.minimum(np.floor(x).astype(int), n - 2)
+        f = x - i0
+        v = (1 - f) * self.meridian[i0] + f * self.meridian[i0 + 1]
+        return np.where(self.domain.covered(u), v, 0.0)
+
+    def _meridian_drjit(self, u, inv_norm):
+        """The meridian's value at canonical direction ``u`` (any length but zero, 1/|u| given):
+        texel i is node i, so s = sin(γ/2) sits at (s (n − 1) + 0.5)/n. s is half the chord from
+        the nadir to the unit direction, which does not cancel near the nadir as √((1 − cos γ)/2)
+        does in float32."""
+        import drjit as dr
+        Float = type(u[2])
+        key = ("meridian", Float)
+        if key not in self._device:
+            module = __import__(Float.__module__, fromlist=["Float"])
+            data = module.TensorXf(self.meridian.astype(np.float32).reshape(-1, 1))
+            self._device[key] = (module.Texture1f(data, filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp),
+                                 module.Array1f)
+        texture, Array1f = self._device[key]
+        n = len(self.meridian)
+        x, y, t = u[0] * inv_norm, u[1] * inv_norm, u[2] * inv_norm
+        chord = dr.sqrt(dr.fma(x, x, dr.fma(y, y, dr.square(t - 1.0))))
+        value = texture.eval(Array1f(dr.fma(chord, 0.5 * (n - 1) / n, 0.5 / n)))[0]
+        lo, hi = self.cos_range
+        if lo <= -1.0 and hi >= 1.0:
+            return value
+        inside = t >= lo - 1e-6 if hi >= 1.0 else (t >= lo - 1e-6) & (t <= hi + 1e-6)
+        return dr.select(inside, value, 0.0)
 
     def _evaluate_octahedral(self, u):
         """Bilinear octahedral lookup (numpy), the same arithmetic as the Dr.Jit texture."""
@@ -711,9 +762,12 @@ class BakedSolid:
         """Candela toward the canonical-frame direction ``u`` (any length but zero; 1/|u| given
         as ``inv_norm``), without a derivative, in the fewest traced operations: Dr.Jit records a
         point's code once per luminaire and render, so a scene of N separate points pays for
-        each operation here N times a render. The arithmetic of ``_evaluate_octahedral_drjit``
-        on whole 2-vectors. Only for a solid with an octahedral table (``self.octahedral``)."""
+        each operation here N times a render. The meridian's lookup for a rotationally symmetric
+        solid, else the arithmetic of ``_evaluate_octahedral_drjit`` on whole 2-vectors. Only for a
+        solid with an octahedral table (``self.octahedral``)."""
         import drjit as dr
+        if self.meridian is not None:
+            return self._meridian_drjit(u, inv_norm)
         entry = self._device.get(type(u))
         if entry is None:
             Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(u)
@@ -753,6 +807,9 @@ class BakedSolid:
 
     def _evaluate_table_drjit(self, d, active=True):
         import drjit as dr
+        if self.meridian is not None and not (dr.grad_enabled(d) and self.octahedral_grad is not None):
+            u = self.solid._to_canonical_drjit(d)
+            return self._meridian_drjit(u, dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2]))))
         if self.octahedral is not None:
             return self._evaluate_octahedral_drjit(d, active)
         Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(d)

@@ -26,17 +26,21 @@ def cache_dir(tmp_path, monkeypatch):
     return tmp_path / "cache"
 
 
+@pytest.mark.parametrize("name", ["wallwasher", "spot"])
 @pytest.mark.parametrize("mode", ["baked", "kernel"])
-def test_a_hit_is_bit_identical_to_a_fresh_fit(cache_dir, mode):
-    _, fresh, hit = cache.reconstruct(WALL, mode=mode)
+def test_a_hit_is_bit_identical_to_a_fresh_fit(cache_dir, mode, name):
+    path = os.path.join(SCENES, "luminaires", f"{name}.ies")
+    _, fresh, hit = cache.reconstruct(path, mode=mode)
     assert not hit and len(list(cache_dir.iterdir())) == (2 if mode == "baked" else 1)   # (baked: its fit too)
-    _, cached, hit = cache.reconstruct(WALL, mode=mode)
+    _, cached, hit = cache.reconstruct(path, mode=mode)
     assert hit
     assert np.array_equal(fresh.evaluate(DIRS), cached.evaluate(DIRS))
     for a, b in zip(getattr(fresh, "solid", fresh).levels, getattr(cached, "solid", cached).levels):
         assert np.array_equal(a.weight, b.weight) and np.array_equal(a.centres, b.centres)
     if mode == "baked":
         assert np.array_equal(fresh.table, cached.table) and np.array_equal(fresh.octahedral, cached.octahedral)
+        assert (fresh.meridian is None) == (name == "wallwasher") and (
+            cached.meridian is None if fresh.meridian is None else np.array_equal(fresh.meridian, cached.meridian))
     assert cached.flux() == fresh.flux()
 
 

@@ -202,3 +202,26 @@ def test_baked_mode_tracks_the_kernel_solid():
     np.testing.assert_allclose(v, b.evaluate(d.astype(np.float32).astype(np.float64)), atol=1e-4 * m.max_candela)
     assert np.max(np.abs(v - ref)) <= 0.02 * m.max_candela
     assert np.mean(np.abs(v - ref)) <= 1e-3 * m.max_candela
+
+
+def test_a_rotational_solid_is_read_from_its_meridian_finer_than_the_octahedral_map():
+    """A rotationally symmetric file bakes one meridian (uniform in sin γ/2) besides its tables:
+    numpy and Dr.Jit read it alike, and it follows the kernel solid to 1e-4 of the peak where
+    the octahedral map (363² nodes) errs by several times that; a file with C-planes has none."""
+    from conftest import SCENES
+    spot = photometry.load(f"{SCENES}/luminaires/spot.ies")
+    b = spot.reconstruct(mode="baked", resolution=(181, 361))
+    assert b.domain.rotational and b.meridian is not None and len(b.meridian) >= 8193
+    assert photometry.load(f"{SCENES}/luminaires/troffer.ies").reconstruct(mode="baked").meridian is None
+    rng = np.random.default_rng(11)
+    g = np.concatenate([rng.uniform(0, math.pi, 40000), rng.uniform(0, 0.15, 10000)])   # and near the nadir
+    c = rng.uniform(0, 2 * math.pi, len(g))
+    d = np.stack([np.sin(g) * np.cos(c), np.sin(g) * np.sin(c), np.cos(g)], 1)
+    u = d @ b.frame
+    exact = np.where(b.domain.covered(u), np.maximum(b.solid.evaluate_canonical(u), 0.0), 0.0)
+    peak = exact.max()
+    meridian = b.evaluate(d)
+    np.testing.assert_allclose(np.array(b.evaluate(dj(d))), b.evaluate(d.astype(np.float32).astype(np.float64)),
+                               atol=2e-6 * peak)
+    assert np.max(np.abs(meridian - exact)) <= 1e-4 * peak
+    assert np.max(np.abs(b._evaluate_octahedral(u) - exact)) >= 4e-4 * peak
