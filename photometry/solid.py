@@ -74,9 +74,15 @@ def _cell(dr, UInt32, level, theta, phi):
 
 
 def _in_cos_range(dr, u, lo, hi):
-    """cos θ of the direction u within [lo, hi] (the measured range), without an arccosine."""
+    """cos θ of the direction u within [lo, hi] (the measured range; numbers or per-lane arrays),
+    without an arccosine."""
     cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
     return (cz >= lo - 1e-6) & (cz <= hi + 1e-6)
+
+
+def _cos_inside(dr, cz, lo, hi):
+    """cos θ = cz within the range [lo, hi] (numbers: one comparison for a range from the nadir)."""
+    return cz >= lo - 1e-6 if hi >= 1.0 else (cz >= lo - 1e-6) & (cz <= hi + 1e-6)
 
 
 class _Stack:
@@ -619,10 +625,10 @@ class BakedSolid:
         self.meridian = _bake_values(solid, self._meridian_directions()) if dom.rotational else None
 
     def _meridian_directions(self):
-        """Canonical directions of the meridian's nodes: uniform in s = sin(γ/2) =
-        √((1 − cos γ)/2) (γ steps of 2/n at the nadir, 2.8/n at the horizon: a kink at the nadir is
-        resolved, and s needs one square root of cos γ), at least 8193 and a step in γ at the
-        horizon of at most a sixth of the (θ, φ) table's, θ clipped to the measured range."""
+        """Canonical directions of the meridian's nodes: uniform in s = sin(γ/2) (γ steps of 2/n
+        at the nadir, 2.8/n at the horizon: a kink at the nadir is resolved), at least 8193 and a
+        step in γ at the horizon of at most a sixth of the (θ, φ) table's, θ clipped to the
+        measured range."""
         step = math.pi / (self.n_theta - 1)
         n = max(8192, math.ceil(6.0 * 2.0 * math.sqrt(2.0) / step)) + 1
         th = np.clip(2.0 * np.arcsin(np.linspace(0.0, 1.0, n)), self.domain.theta0, self.domain.theta1)
@@ -718,10 +724,7 @@ class BakedSolid:
         chord = dr.sqrt(dr.fma(x, x, dr.fma(y, y, dr.square(t - 1.0))))
         value = texture.eval(Array1f(dr.fma(chord, 0.5 * (n - 1) / n, 0.5 / n)))[0]
         lo, hi = self.cos_range
-        if lo <= -1.0 and hi >= 1.0:
-            return value
-        inside = t >= lo - 1e-6 if hi >= 1.0 else (t >= lo - 1e-6) & (t <= hi + 1e-6)
-        return dr.select(inside, value, 0.0)
+        return value if lo <= -1.0 and hi >= 1.0 else dr.select(_cos_inside(dr, t, lo, hi), value, 0.0)
 
     def _evaluate_octahedral(self, u):
         """Bilinear octahedral lookup (numpy), the same arithmetic as the Dr.Jit texture."""
@@ -784,9 +787,7 @@ class BakedSolid:
         value = texture.eval(dr.fma(p, 0.5, 0.5))[0]
         if lo <= -1.0 and hi >= 1.0:
             return value
-        cz = u.z * inv_norm      # (cos γ outside [lo, hi] is dark; the fold matters only inside)
-        inside = cz >= lo - 1e-6 if hi >= 1.0 else (cz >= lo - 1e-6) & (cz <= hi + 1e-6)
-        return dr.select(inside, value, 0.0)
+        return dr.select(_cos_inside(dr, u.z * inv_norm, lo, hi), value, 0.0)    # dark outside [lo, hi]
 
     def _gradient_textures(self, Texture2f, TensorXf):
         key = ("gradient", Texture2f)

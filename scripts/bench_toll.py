@@ -10,7 +10,8 @@ medians over ``--rounds`` fresh processes, against N built-in ``point`` lights i
 - ``minimal``: the least a Python emitter can be, an isotropic point whose sample_direction is
   a handful of Dr.Jit operations: what Mitsuba charges for tracing N Python instances (Dr.Jit
   traces every registered instance of a call's domain, each through Python, in every render);
-- ``photometric_point`` isotropic (no file) and with bench_scale's troffer file.
+- ``photometric_point`` isotropic (no file), with bench_scale's troffer file (C-planes: the
+  octahedral map's lookup) and with the bundled spot (rotationally symmetric: the meridian's).
 
 The difference between ``minimal`` and ``point`` is the floor no Python emitter goes below; the
 rest of ``photometric_point``'s toll is its own code.
@@ -29,7 +30,8 @@ from _common import grid_scene, mitsuba
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 TROFFER = os.path.join(HERE, "..", "scenes", "luminaires", "troffer.ies")
-LIGHTS = ("point", "minimal", "photometric_point_isotropic", "photometric_point")
+SPOT = os.path.join(HERE, "..", "scenes", "luminaires", "spot.ies")
+LIGHTS = ("point", "minimal", "photometric_point_isotropic", "photometric_point", "photometric_point_rotational")
 
 
 def minimal_emitter(mi, dr):
@@ -89,7 +91,9 @@ def scene(mi, n, light, res, spp):
                         "minimal": {"type": "minimal_point", "position": xyz},
                         "photometric_point_isotropic": {"type": "photometric_point", "intensity": 200.0,
                                                         "to_world": pose},
-                        "photometric_point": {"type": "photometric_point", "filename": TROFFER, "to_world": pose}}[light]
+                        "photometric_point": {"type": "photometric_point", "filename": TROFFER, "to_world": pose},
+                        "photometric_point_rotational": {"type": "photometric_point", "filename": SPOT,
+                                                         "to_world": pose}}[light]
     return mi.load_dict(out)
 
 
