@@ -230,7 +230,7 @@ def test_short_light_sample_is_the_general_one_and_the_float64_value(variant, na
     m = np.array(to_world.matrix, dtype=np.float64)
     p = np.concatenate([[m[:3, 3]], m[:3, 3] + r[:, None] * toward @ m[:3, :3].T])
     it = dr.zeros(mi.SurfaceInteraction3f, len(p))
-    it.p = mi.Point3f(*[mi.Float(c.astype(np.float32)) for c in p.T])
+    it.p = mi.Point3f(*[mi.Float(col.astype(np.float32)) for col in p.T])
     it.n = mi.Normal3f(0, 0, 1)
     if mi.is_spectral:
         it.wavelengths = mi.sample_rgb_spectrum(mi.Float(np.linspace(0.01, 0.99, len(p)).astype(np.float32)))[0]
