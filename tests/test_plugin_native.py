@@ -249,3 +249,24 @@ def test_a_missing_file_through_traverse_is_refused_and_the_old_one_kept():
     assert filename_text(mi.traverse(scene)["lamp.filename"]) == WALL
     after = np.array(mi.render(scene, seed=1))
     assert np.abs(after - before).max() <= 1e-5 * before.max()
+
+
+@pytest.mark.parametrize("integrator", ["prb", "direct"])
+def test_scale_alone_differentiates_through_the_short_light_sample(integrator):
+    """With no pose gradient the light sample takes its short form; the floor's radiance is
+    linear in ``scale``, so d(mean)/d(scale) at scale s is the mean (of a render at the gradient
+    pass's seed) over s, to float32 rounding: under prb through eval_direction, which it
+    recomputes the sample's value with, under Mitsuba's direct through the short form itself."""
+    scene = floor_under(WALL, {"type": integrator, "max_depth": 2} if integrator == "prb" else {"type": integrator})
+    params = mi.traverse(scene)
+    params["lamp.to_world"] = type(params["lamp.to_world"])(pose(0.2, 1.5, 20.0))
+    scale = mi.Float(1.7)
+    dr.enable_grad(scale)
+    params["lamp.scale"] = scale
+    params.update()
+    assert scene.emitters()[0]._short_form()
+    image = mi.render(scene, params=params, seed=5, seed_grad=7)
+    dr.backward(dr.mean(image, axis=None))
+    mean = float(np.array(mi.render(scene, seed=7), dtype=np.float64).mean())     # the gradient pass's samples
+    assert mean > 0
+    assert float(dr.grad(scale)[0]) == pytest.approx(mean / 1.7, rel=1e-4)
