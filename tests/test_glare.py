@@ -488,14 +488,16 @@ def test_a_designs_glare_counts_the_luminaires_it_does_not_vary(tmp_path, room):
     problem = design.Problem(mi, dr, scene, np.array([[0.0, 0.0, 0.8]]), glare=limit)
     rows = glare.luminaire_table(mi, dr, scene, EYE, VIEW)
     assert {r["id"] for r in rows if r["seen"]} == {"lum0", "lum1", "lum2", "lum3", "panel"}
+    # each seen luminaire's L² ω / p² from the table's luminance, solid angle and Guth index (each
+    # checked against closed forms above), not from the share the design reads
+    term = {r["id"]: r["luminance"] ** 2 * r["solid_angle"] / r["p"] ** 2 for r in rows if r["seen"]}
     for dimming in (np.ones(4), np.array([1.0, 0.5, 0.25, 0.8])):
         background = problem._backgrounds(dimming)[0][0]
-        total = sum(r["share"] * (dimming[int(r["id"][3:])] ** 2 if r["id"].startswith("lum") else 1.0)
-                    for r in rows if r["seen"])
-        panel = next(r["share"] for r in rows if r["id"] == "panel")
-        # the panel's term moves the UGR far more than the tolerance: a design that left it out fails
-        assert 8 * math.log10(total / (total - panel)) > 1e-2
-        assert problem.glare_values(dimming)[0] == pytest.approx(8 * math.log10(0.25 * total / background), abs=1e-6)
+        total = sum(t * (dimming[int(k[3:])] ** 2 if k.startswith("lum") else 1.0) for k, t in term.items())
+        ugr = problem.glare_values(dimming)[0]
+        assert ugr == pytest.approx(8 * math.log10(0.25 * total / background), abs=1e-6)
+        # the panel's term is counted: without it the UGR would be this much lower
+        assert ugr - 8 * math.log10(0.25 * (total - term["panel"]) / background) > 1e-2
 
 
 def test_glare_command(tmp_path, room):
