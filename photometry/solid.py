@@ -23,8 +23,13 @@ def _is_drjit(x):
 def _backend_types(d):
     """Float, UInt32, Array2f and Texture2f of the Dr.Jit backend that `d` lives on."""
     Float = type(d.x)
-    module = __import__(Float.__module__, fromlist=["Float"])
+    module = _backend(Float)
     return Float, module.UInt32, module.Array2f, getattr(module, "Texture2f", None), module.TensorXf
+
+
+def _backend(Float):
+    """The Dr.Jit module (``drjit.llvm.ad``, ``drjit.cuda.ad``, …) a Float type belongs to."""
+    return __import__(Float.__module__, fromlist=["Float"])
 
 
 def _canonical_drjit(frame, d):
@@ -73,10 +78,15 @@ def _cell(dr, UInt32, level, theta, phi):
     return a * level["n_phi"] + c
 
 
+def _inv_norm(dr, u):
+    """1/|u| of a Dr.Jit direction's components."""
+    return dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
+
+
 def _in_cos_range(dr, u, lo, hi):
     """cos θ of the direction u within [lo, hi] (the measured range; numbers or per-lane arrays),
     without an arccosine."""
-    cz = u[2] * dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2])))
+    cz = u[2] * _inv_norm(dr, u)
     return (cz >= lo - 1e-6) & (cz <= hi + 1e-6)
 
 
@@ -714,7 +724,7 @@ class BakedSolid:
         Float = type(u[2])
         key = ("meridian", Float)
         if key not in self._device:
-            module = __import__(Float.__module__, fromlist=["Float"])
+            module = _backend(Float)
             data = module.TensorXf(self.meridian.astype(np.float32).reshape(-1, 1))
             self._device[key] = (module.Texture1f(data, filter_mode=dr.FilterMode.Linear, wrap_mode=dr.WrapMode.Clamp),
                                  module.Array1f)
@@ -810,7 +820,7 @@ class BakedSolid:
         import drjit as dr
         if self.meridian is not None and not (dr.grad_enabled(d) and self.octahedral_grad is not None):
             u = self.solid._to_canonical_drjit(d)
-            return self._meridian_drjit(u, dr.rsqrt(dr.fma(u[0], u[0], dr.fma(u[1], u[1], u[2] * u[2]))))
+            return self._meridian_drjit(u, _inv_norm(dr, u))
         if self.octahedral is not None:
             return self._evaluate_octahedral_drjit(d, active)
         Float, UInt32, Array2f, Texture2f, TensorXf = _backend_types(d)
